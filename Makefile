@@ -1,0 +1,59 @@
+# The front door. `make demo` and `make test` do all the set-up on a fresh Debian 12 machine (as root):
+# missing Debian packages are installed with apt-get (once; a second run installs nothing), the project
+# is configured and built, then the demo or the whole test suite runs.
+#
+#   make demo      install deps, build, run the main job on an embedded default
+#   make test      install deps, build, run every test through ctest
+#   make bench     install deps, build, run the benchmarks; figures in out/bench/bench.json
+#   make install PREFIX=/opt/graspflow
+#   make format    clang-format every source file
+
+BUILD    ?= build
+PREFIX   ?= /usr/local
+JOBS     ?= $(shell nproc)
+PRESET_FLAGS ?= -DCMAKE_BUILD_TYPE=Release
+
+DEB_PACKAGES := build-essential cmake ninja-build pkg-config git \
+  libopencv-dev libpcl-dev libeigen3-dev libtbb-dev nlohmann-json3-dev libcli11-dev \
+  libgtest-dev libgmock-dev libbenchmark-dev python3-matplotlib clang libclang-rt-14-dev clang-format graphviz
+
+.PHONY: all deps configure build demo test bench install format clean
+
+all: build
+
+deps:
+	@missing=""; for p in $(DEB_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages:$$missing"; \
+	  if [ "$$(id -u)" != 0 ]; then echo "error: run as root (or install:$$missing)"; exit 1; fi; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+
+$(BUILD)/build.ninja: | deps
+	cmake -S . -B $(BUILD) -G Ninja $(PRESET_FLAGS)
+
+configure: deps $(BUILD)/build.ninja
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+demo: build
+	@./scripts/demo.sh $(BUILD)
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 1500
+
+bench: build
+	@mkdir -p out/bench
+	@./scripts/bench.sh $(BUILD) out/bench
+
+install: build
+	cmake --install $(BUILD) --prefix $(PREFIX)
+
+format:
+	@find core stages plugins apps tests examples \( -name '*.cpp' -o -name '*.hpp' \) -print0 | xargs -0 clang-format -i
+
+clean:
+	rm -rf $(BUILD) out

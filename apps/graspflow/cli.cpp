@@ -1,0 +1,77 @@
+#include "graspflow/cli.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+namespace gf::cli {
+
+std::vector<CommandInfo>& commands() {
+  static std::vector<CommandInfo> c;
+  return c;
+}
+
+Registrar::Registrar(const char* name, const char* description, Setup setup) {
+  commands().push_back({name, description, std::move(setup)});
+}
+
+void PluginOptions::add_to(CLI::App& app) {
+  app.add_option("--plugin-path", paths,
+                 "Folder searched for libgraspflow_<name>.so before GRASPFLOW_PLUGIN_PATH and the build and "
+                 "install plugin folders (repeatable)")
+      ->type_name("DIR")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+}
+
+Runtime::Runtime(const PluginOptions& opts) {
+  for (const auto& p : opts.paths) loader.add_search_path(p);
+}
+
+void write_file_atomic(const std::string& path, const std::string& content) {
+  namespace fs = std::filesystem;
+  fs::path p(path);
+  if (p.has_parent_path()) fs::create_directories(p.parent_path());
+  fs::path tmp = p;
+  tmp += ".tmp" + std::to_string(::getpid());
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw std::runtime_error("cannot write `" + tmp.string() + "`");
+    f << content;
+    f.flush();
+    if (!f.good()) throw std::runtime_error("cannot write `" + tmp.string() + "`");
+  }
+  fs::rename(tmp, p);
+}
+
+Progress::Progress(std::string label) : label_(std::move(label)), tty_(::isatty(2)), start_(std::chrono::steady_clock::now()) {}
+Progress::~Progress() { done(); }
+
+void Progress::update(uint64_t done, int64_t total) {
+  if (!tty_) return;
+  auto now = std::chrono::steady_clock::now();
+  if (drawn_ && now - last_ < std::chrono::milliseconds(100)) return;
+  last_ = now;
+  drawn_ = true;
+  double el = std::chrono::duration<double>(now - start_).count();
+  double fps = el > 0 ? double(done) / el : 0;
+  if (total > 0) {
+    int width = 30, fill = int(width * double(done) / double(total));
+    std::string bar(std::size_t(std::min(fill, width)), '#');
+    bar.resize(std::size_t(width), '.');
+    std::fprintf(stderr, "\r%s [%s] %llu/%lld frames %.1f fps ", label_.c_str(), bar.c_str(),
+                 (unsigned long long)done, (long long)total, fps);
+  } else {
+    std::fprintf(stderr, "\r%s %llu frames %.1f fps ", label_.c_str(), (unsigned long long)done, fps);
+  }
+  std::fflush(stderr);
+}
+
+void Progress::done() {
+  if (tty_ && drawn_) std::fprintf(stderr, "\n");
+  drawn_ = false;
+}
+
+}  // namespace gf::cli

@@ -1,0 +1,439 @@
+#include "graspflow/core/executor.hpp"
+
+#include <tbb/concurrent_queue.h>
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+#include "graspflow/core/plugin.hpp"
+
+namespace gf {
+
+const Packet& Context::in(std::size_t i) const {
+  if (!has(i)) throw std::out_of_range("input " + std::to_string(i) + " is not connected or empty");
+  return *in_[i];
+}
+
+void Context::emit(std::size_t i, Packet p) {
+  if (i >= n_out_) throw std::out_of_range("output index " + std::to_string(i) + " beyond the contract's outputs");
+  out_[i] = std::move(p);
+}
+
+const Packet& Frame::output(const std::string& name) const {
+  if (names)
+    for (std::size_t i = 0; i < names->size(); ++i)
+      if ((*names)[i] == name) return outputs[i];
+  std::string all;
+  if (names)
+    for (const auto& n : *names) all += (all.empty() ? "" : ", ") + n;
+  throw std::out_of_range("graph has no output `" + name + "`; outputs: " + all);
+}
+
+bool Frame::has(const std::string& name) const {
+  if (names)
+    for (std::size_t i = 0; i < names->size(); ++i)
+      if ((*names)[i] == name) return !outputs[i].empty();
+  return false;
+}
+
+namespace {
+
+struct NodeRt {
+  std::string id;
+  const StageEntry* entry = nullptr;
+  std::unique_ptr<Stage> stage;
+  std::vector<int> in_slot;  // -1: unconnected optional input
+  std::vector<bool> in_optional;
+  int out_base = 0;
+  int n_out = 0;
+  bool stateful = false, source = false, mixed = false;
+};
+
+struct FrameState {
+  std::vector<Packet> slots;
+  std::vector<const Packet*> scratch;
+  int64_t ts = 0;
+  uint64_t index = 0;
+  bool dropped = false;
+  std::string dropped_by, reason;
+};
+
+std::string stamp(int64_t ns) {
+  std::ostringstream o;
+  o.setf(std::ios::fixed);
+  o.precision(6);
+  o << double(ns) * 1e-9;
+  return o.str();
+}
+
+}  // namespace
+
+struct Graph::Impl {
+  GraphSpec spec;
+  std::vector<NodeRt> nodes;  // topological order
+  int n_slots = 0;
+  std::vector<std::string> input_names, output_names;
+  std::vector<int> input_slots, output_slots;
+  int source = -1;
+  std::size_t max_inputs = 0;
+  Profiler profiler;
+
+  FrameState new_frame() const {
+    FrameState f;
+    f.slots.resize(std::size_t(n_slots));
+    f.scratch.resize(max_inputs);
+    return f;
+  }
+
+  // Runs node k on frame f; returns false when the frame must stop (dropped under skip_frame).
+  bool run_node(std::size_t k, FrameState& f, bool finishing = false) {
+    NodeRt& n = nodes[k];
+    if (f.dropped) return false;
+    const Packet* first = nullptr;
+    for (std::size_t i = 0; i < n.in_slot.size(); ++i) {
+      const Packet* p = n.in_slot[i] >= 0 ? &f.slots[std::size_t(n.in_slot[i])] : nullptr;
+      if (p && p->empty()) p = nullptr;
+      if (!p && !n.in_optional[i] && !finishing) return true;  // upstream emitted nothing: node does not run
+      f.scratch[i] = p;
+      if (p && !first) first = p;
+    }
+    int64_t ts = first ? first->timestamp_ns() : f.ts;
+    Context ctx(f.scratch.data(), f.slots.data() + n.out_base, n.in_slot.size(), std::size_t(n.n_out), ts);
+    auto start = Profiler::Clock::now();
+    try {
+      if (!n.mixed && !finishing)
+        for (std::size_t i = 0; i < n.in_slot.size(); ++i)
+          if (f.scratch[i] && f.scratch[i]->timestamp_ns() != ts)
+            throw std::runtime_error("inputs carry different timestamps (`" + n.entry->contract.inputs[0].name +
+                                     "` at " + stamp(ts) + " s, `" + n.entry->contract.inputs[i].name + "` at " +
+                                     stamp(f.scratch[i]->timestamp_ns()) +
+                                     " s); streams with different clocks need a `sync` node first");
+      if (finishing) n.stage->finish(ctx);
+      else n.stage->process(ctx);
+    } catch (const std::exception& e) {
+      profiler.record(k, start, Profiler::Clock::now(), ts);
+      StageError se(n.id, n.entry->contract.name, ts, e.what());
+      if (spec.on_error == ErrorPolicy::Stop) throw se;
+      profiler.count_drop(k, "error");
+      f.dropped = true;
+      f.dropped_by = n.id;
+      f.reason = std::string("error: ") + se.what();
+      for (int o = 0; o < n.n_out; ++o) f.slots[std::size_t(n.out_base + o)] = Packet();
+      return false;
+    }
+    profiler.record(k, start, Profiler::Clock::now(), ts);
+    if (!ctx.drop_reason().empty()) {
+      profiler.count_drop(k, ctx.drop_reason());
+      if (f.dropped_by.empty()) f.dropped_by = n.id, f.reason = ctx.drop_reason();
+    }
+    return true;
+  }
+
+  void run_range(std::size_t from, std::size_t to, FrameState& f) {
+    for (std::size_t k = from; k < to; ++k)
+      if (!nodes[k].source && !run_node(k, f)) return;
+  }
+
+  Frame to_frame(FrameState& f) const {
+    Frame out;
+    out.timestamp_ns = f.ts;
+    out.index = f.index;
+    out.names = &output_names;
+    out.outputs.reserve(output_slots.size());
+    for (int s : output_slots) out.outputs.push_back(f.dropped ? Packet() : f.slots[std::size_t(s)]);
+    out.dropped_by = f.dropped ? f.dropped_by : "";
+    out.drop_reason = f.dropped ? f.reason : "";
+    return out;
+  }
+
+  static bool any_output(const Frame& fr) {
+    return std::any_of(fr.outputs.begin(), fr.outputs.end(), [](const Packet& p) { return !p.empty(); });
+  }
+
+  // After the source ends: let buffering nodes flush; whatever they emit flows downstream.
+  void finish(const std::function<void(const Frame&)>& deliver, RunSummary& sum, uint64_t& index) {
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      if (!nodes[k].stateful || nodes[k].source) continue;
+      for (int guard = 0; guard < 1'000'000; ++guard) {
+        FrameState f = new_frame();
+        f.index = index;
+        if (!run_node(k, f, /*finishing=*/true)) break;
+        bool emitted = false;
+        for (int o = 0; o < nodes[k].n_out; ++o)
+          if (!f.slots[std::size_t(nodes[k].out_base + o)].empty()) emitted = true;
+        if (!emitted) break;
+        for (int o = 0; o < nodes[k].n_out; ++o)
+          if (!f.slots[std::size_t(nodes[k].out_base + o)].empty()) {
+            f.ts = f.slots[std::size_t(nodes[k].out_base + o)].timestamp_ns();
+            break;
+          }
+        run_range(k + 1, nodes.size(), f);
+        Frame fr = to_frame(f);
+        if (any_output(fr)) {
+          ++sum.delivered;
+          ++index;
+          deliver(fr);
+        }
+      }
+    }
+  }
+};
+
+Graph::Graph(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Graph::Graph(Graph&&) noexcept = default;
+Graph& Graph::operator=(Graph&&) noexcept = default;
+Graph::~Graph() = default;
+
+const GraphSpec& Graph::spec() const { return impl_->spec; }
+const std::vector<std::string>& Graph::input_names() const { return impl_->input_names; }
+const std::vector<std::string>& Graph::output_names() const { return impl_->output_names; }
+bool Graph::has_source() const { return impl_->source >= 0; }
+Profiler& Graph::profiler() { return impl_->profiler; }
+const Profiler& Graph::profiler() const { return impl_->profiler; }
+
+Graph Graph::compile(const GraphSpec& spec, const Registry& registry) {
+  std::vector<Diagnostic> diags;
+  validate(spec, registry, diags);
+  if (!diags.empty()) throw ValidationError(std::move(diags));
+
+  auto impl = std::make_unique<Impl>();
+  impl->spec = spec;
+  std::map<std::string, int> slot_of;  // "input" or "node.port" -> slot
+  for (const auto& [name, type] : spec.inputs) {
+    slot_of[name] = impl->n_slots;
+    impl->input_names.push_back(name);
+    impl->input_slots.push_back(impl->n_slots++);
+  }
+  // Topological order (Kahn), stable in file order.
+  std::map<std::string, std::size_t> index;
+  for (std::size_t i = 0; i < spec.nodes.size(); ++i) index[spec.nodes[i].id] = i;
+  std::vector<std::vector<std::size_t>> down(spec.nodes.size());
+  std::vector<int> indeg(spec.nodes.size(), 0);
+  for (std::size_t i = 0; i < spec.nodes.size(); ++i)
+    for (const auto& [port, ref] : spec.nodes[i].in) {
+      auto [id, p] = split_ref(ref);
+      if (!p.empty()) down[index[id]].push_back(i), ++indeg[i];
+    }
+  std::set<std::size_t> ready;
+  for (std::size_t i = 0; i < spec.nodes.size(); ++i)
+    if (indeg[i] == 0) ready.insert(i);
+  std::vector<std::size_t> order;
+  while (!ready.empty()) {
+    std::size_t i = *ready.begin();
+    ready.erase(ready.begin());
+    order.push_back(i);
+    for (auto d : down[i])
+      if (--indeg[d] == 0) ready.insert(d);
+  }
+  for (std::size_t i : order) {
+    const NodeSpec& ns = spec.nodes[i];
+    const StageEntry* e = registry.find(ns.stage);
+    NodeRt n;
+    n.id = ns.id;
+    n.entry = e;
+    n.stateful = e->contract.stateful;
+    n.source = e->contract.source;
+    n.mixed = e->contract.mixed_timestamps;
+    n.out_base = impl->n_slots;
+    n.n_out = int(e->contract.outputs.size());
+    for (const auto& o : e->contract.outputs) slot_of[ns.id + "." + o.name] = impl->n_slots++;
+    for (const auto& in : e->contract.inputs) {
+      int s = -1;
+      for (const auto& [port, ref] : ns.in)
+        if (port == in.name) s = slot_of.at(ref);
+      n.in_slot.push_back(s);
+      n.in_optional.push_back(in.optional);
+    }
+    impl->max_inputs = std::max(impl->max_inputs, n.in_slot.size());
+    Params params(e->contract, ns.params);
+    try {
+      n.stage = e->factory(params);
+    } catch (const std::exception& ex) {
+      throw ValidationError({{spec.file, ns.pointer, ns.id, "stage " + ns.stage + " could not start: " + ex.what()}});
+    }
+    if (n.source) {
+      if (impl->source >= 0)
+        throw ValidationError({{spec.file, ns.pointer, ns.id, "a graph may hold one source node; `" +
+                                    impl->nodes[std::size_t(impl->source)].id + "` is one already"}});
+      impl->source = int(impl->nodes.size());
+    }
+    impl->nodes.push_back(std::move(n));
+  }
+  for (const auto& [name, ref] : spec.outputs) {
+    impl->output_names.push_back(name);
+    impl->output_slots.push_back(slot_of.at(ref));
+  }
+  std::vector<std::pair<std::string, std::string>> ids;
+  for (const auto& n : impl->nodes) ids.emplace_back(n.id, n.entry->contract.name);
+  impl->profiler.reset(ids);
+  return Graph(std::move(impl));
+}
+
+Graph Graph::load(const std::string& path, PluginLoader& loader, const std::vector<std::string>& sets) {
+  std::vector<Diagnostic> diags;
+  GraphSpec spec = read_graph_file(path, diags);
+  for (const auto& s : sets) apply_override(spec, s, diags);
+  load_plugins(spec, loader, diags);
+  if (diags.empty() || !spec.nodes.empty()) {
+    std::vector<Diagnostic> more;
+    validate(spec, loader.registry(), more);
+    diags.insert(diags.end(), more.begin(), more.end());
+  }
+  if (!diags.empty()) throw ValidationError(std::move(diags));
+  return compile(spec, loader.registry());
+}
+
+Frame Graph::run(const std::map<std::string, Packet>& inputs, int64_t ts) {
+  std::vector<Packet> v(impl_->input_names.size());
+  for (const auto& [name, p] : inputs) {
+    auto it = std::find(impl_->input_names.begin(), impl_->input_names.end(), name);
+    if (it == impl_->input_names.end()) {
+      std::string all;
+      for (const auto& n : impl_->input_names) all += (all.empty() ? "" : ", ") + n;
+      throw std::invalid_argument("graph `" + impl_->spec.name + "` has no input `" + name + "`; inputs: " + all);
+    }
+    v[std::size_t(it - impl_->input_names.begin())] = p;
+  }
+  return run(v, ts);
+}
+
+Frame Graph::run(const std::vector<Packet>& inputs, int64_t ts) {
+  FrameState f = impl_->new_frame();
+  f.ts = ts;
+  for (std::size_t i = 0; i < inputs.size() && i < impl_->input_slots.size(); ++i)
+    f.slots[std::size_t(impl_->input_slots[i])] = inputs[i].empty() ? inputs[i] : inputs[i].at(ts);
+  impl_->run_range(0, impl_->nodes.size(), f);
+  return impl_->to_frame(f);
+}
+
+RunSummary Graph::stream(const StreamOptions& options, const std::function<void(const Frame&)>& deliver) {
+  Impl& g = *impl_;
+  if (g.source < 0)
+    throw std::invalid_argument("graph `" + g.spec.name + "` has no source node; give it one or run it embedded");
+  RunSummary sum;
+  auto t0 = std::chrono::steady_clock::now();
+  const int threads = std::max(1, options.threads);
+  int tokens = options.max_in_flight > 0 ? options.max_in_flight
+                                         : (g.spec.max_in_flight > 0 ? g.spec.max_in_flight : 2 * threads);
+  NodeRt& source = g.nodes[std::size_t(g.source)];
+  int64_t total = -1;
+  if (auto* s = dynamic_cast<SourceStage*>(source.stage.get())) total = s->frame_count();
+
+  uint64_t produced = 0, delivered_index = 0;
+  std::atomic<uint64_t> in_flight{0};
+  uint64_t max_seen = 0;
+
+  // Frame states are recycled through a pool that owns them (nothing leaks when a stage throws).
+  std::vector<std::unique_ptr<FrameState>> pool;
+  tbb::concurrent_queue<FrameState*> free_frames;
+  std::mutex pool_mu;
+  auto acquire = [&]() -> FrameState* {
+    FrameState* f = nullptr;
+    if (free_frames.try_pop(f)) {
+      for (auto& s : f->slots) s = Packet();
+      f->dropped = false, f->dropped_by.clear(), f->reason.clear();
+      return f;
+    }
+    std::lock_guard<std::mutex> lock(pool_mu);
+    pool.push_back(std::make_unique<FrameState>(g.new_frame()));
+    return pool.back().get();
+  };
+
+  // Produce one frame from the source; nullptr at the end of the stream.
+  auto produce = [&]() -> FrameState* {
+    if (options.cancel && options.cancel->load()) {
+      sum.cancelled = true;
+      return nullptr;
+    }
+    FrameState* f = acquire();
+    f->index = produced;
+    Context ctx(nullptr, f->slots.data() + source.out_base, 0, std::size_t(source.n_out), 0);
+    auto start = Profiler::Clock::now();
+    bool more;
+    try {
+      more = source.stage->produce(ctx);
+    } catch (const std::exception& e) {
+      throw StageError(source.id, source.entry->contract.name, ctx.timestamp_ns(), e.what());
+    }
+    if (!more) {
+      free_frames.push(f);
+      return nullptr;
+    }
+    g.profiler.record(std::size_t(g.source), start, Profiler::Clock::now(), ctx.timestamp_ns());
+    if (!ctx.drop_reason().empty()) {
+      g.profiler.count_drop(std::size_t(g.source), ctx.drop_reason());
+      f->dropped_by = source.id, f->reason = ctx.drop_reason();
+    }
+    f->ts = ctx.timestamp_ns();
+    ++produced;
+    uint64_t now = ++in_flight;
+    if (now > max_seen) max_seen = now;  // only the serial source filter writes max_seen
+    return f;
+  };
+  auto finish_frame = [&](FrameState* f) {
+    Frame fr = g.to_frame(*f);
+    for (auto& s : f->slots) s = Packet();
+    free_frames.push(f);
+    --in_flight;
+    if (Impl::any_output(fr)) {
+      fr.index = delivered_index++;
+      ++sum.delivered;
+      deliver(fr);
+    }
+    if (options.progress) options.progress(produced, total);
+  };
+
+  if (threads == 1) {
+    while (FrameState* f = produce()) {
+      g.run_range(0, g.nodes.size(), *f);
+      finish_frame(f);
+    }
+  } else {
+    // Consecutive nodes of the same kind form one pipeline filter: serial for stateful, parallel otherwise.
+    struct Segment {
+      std::size_t from, to;
+      bool serial;
+    };
+    std::vector<Segment> segs;
+    for (std::size_t k = 0; k < g.nodes.size(); ++k) {
+      if (g.nodes[k].source) continue;
+      bool serial = g.nodes[k].stateful;
+      if (!segs.empty() && segs.back().serial == serial && segs.back().to == k) segs.back().to = k + 1;
+      else segs.push_back({k, k + 1, serial});
+    }
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+      tbb::filter<void, FrameState*> chain = tbb::make_filter<void, FrameState*>(
+          tbb::filter_mode::serial_in_order, [&](tbb::flow_control& fc) -> FrameState* {
+            FrameState* f = produce();
+            if (!f) fc.stop();
+            return f;
+          });
+      for (const auto& s : segs) {
+        chain = chain & tbb::make_filter<FrameState*, FrameState*>(
+                            s.serial ? tbb::filter_mode::serial_in_order : tbb::filter_mode::parallel,
+                            [&g, s](FrameState* f) {
+                              g.run_range(s.from, s.to, *f);
+                              return f;
+                            });
+      }
+      tbb::parallel_pipeline(std::size_t(tokens),
+                             chain & tbb::make_filter<FrameState*, void>(tbb::filter_mode::serial_in_order,
+                                                                         [&](FrameState* f) { finish_frame(f); }));
+    });
+  }
+  g.finish(deliver, sum, delivered_index);
+  sum.frames = produced;
+  sum.max_in_flight_seen = max_seen;
+  sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return sum;
+}
+
+}  // namespace gf
