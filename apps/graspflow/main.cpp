@@ -2,8 +2,10 @@
 #include <iostream>
 
 #include "graspflow/cli.hpp"
+#include "graspflow/plugins/types.hpp"
 
 int main(int argc, char** argv) {
+  gf::ensure_port_types_registered();  // port type names for JSON output and errors
   CLI::App app{
       "graspflow: a dataflow runtime for RGB-D perception and grasp planning.\n"
       "Graphs (JSON) wire stages from plugins; every graph is validated completely before it runs.\n"
