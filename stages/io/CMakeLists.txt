@@ -1,0 +1,7 @@
+# Recorded streams: TUM RGB-D folders (read and write), organized PCD clouds, and RGB/depth stamp association.
+add_library(graspflow_stages_io STATIC
+  src/tum_writer.cpp)
+target_include_directories(graspflow_stages_io PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(graspflow_stages_io PUBLIC graspflow_stage_types nlohmann_json::nlohmann_json
+                                          PRIVATE opencv_imgcodecs opencv_imgproc)
