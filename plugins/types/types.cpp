@@ -26,6 +26,7 @@ static Json encode_blob(const Blob& b) {
           {"perimeter_px", b.perimeter_px},
           {"bbox_px", {b.bbox.x, b.bbox.y, b.bbox.width, b.bbox.height}},
           {"touches_border", b.touches_border},
+          {"parts", b.parts},
           {"contour_points", b.contour.size()}};
 }
 
@@ -63,7 +64,9 @@ GF_REGISTER_PORT_TYPE(Pose, "pose", "T_world_camera, the camera in the world fra
 GF_REGISTER_PORT_TYPE(Blobs, "blobs", "connected regions of a mask, largest first", [](const Blobs& b) {
   Json a = Json::array();
   for (const auto& x : b.items) a.push_back(encode_blob(x));
-  return with_reason(Json{{"count", b.items.size()}, {"items", a}}, b.reason);
+  return with_reason(
+      Json{{"count", b.items.size()}, {"image_size_px", {b.image_size.width, b.image_size.height}}, {"items", a}},
+      b.reason);
 });
 GF_REGISTER_PORT_TYPE(BlobClass, "blob_class", "lying / standing decision from circularity", [](const BlobClass& c) {
   return with_reason(Json{{"class", to_string(c.kind)}, {"circularity", c.circularity}}, c.reason);

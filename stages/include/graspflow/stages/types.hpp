@@ -49,11 +49,13 @@ struct Blob {
   std::vector<cv::Point> contour;     // outer contour, OpenCV order
   bool touches_border = false;        // some pixel lies on the image border
   int label = 0;                      // index in the label image (merged blobs keep the first)
+  int parts = 1;                      // connected components merged into this blob (blob_detect)
 };
 // `blobs`: largest first. `reason` says why the list is empty ("empty mask", "no blob >= 150 px").
 struct Blobs {
   std::vector<Blob> items;
   std::string reason;
+  cv::Size image_size;  // size of the mask the blobs came from (0 x 0 when unknown)
 };
 
 // `blob_class`: the circularity decision for the selected blob.
