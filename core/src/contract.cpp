@@ -22,7 +22,8 @@ const char* to_string(ParamKind kind) {
 
 static std::string num(double v) {
   std::ostringstream o;
-  o << v;
+  if (std::isfinite(v) && std::floor(v) == v && std::fabs(v) < 1e15) o << static_cast<long long>(v);
+  else o << v;
   return o.str();
 }
 

@@ -130,7 +130,7 @@ struct Graph::Impl {
     }
     profiler.record(k, start, Profiler::Clock::now(), ts);
     if (!ctx.drop_reason().empty()) {
-      profiler.count_drop(k, ctx.drop_reason());
+      profiler.count_drop(k, ctx.drop_reason(), ctx.drop_count());
       if (f.dropped_by.empty()) f.dropped_by = n.id, f.reason = ctx.drop_reason();
     }
     return true;
@@ -368,7 +368,7 @@ RunSummary Graph::stream(const StreamOptions& options, const std::function<void(
     }
     g.profiler.record(std::size_t(g.source), start, Profiler::Clock::now(), ctx.timestamp_ns());
     if (!ctx.drop_reason().empty()) {
-      g.profiler.count_drop(std::size_t(g.source), ctx.drop_reason());
+      g.profiler.count_drop(std::size_t(g.source), ctx.drop_reason(), ctx.drop_count());
       f->dropped_by = source.id, f->reason = ctx.drop_reason();
     }
     f->ts = ctx.timestamp_ns();

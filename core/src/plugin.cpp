@@ -132,8 +132,12 @@ const LoadedPlugin& PluginLoader::load(const std::string& name_or_path) {
   try {
     info->register_stages(&registry_);
   } catch (...) {
+    // All or nothing: a plugin whose registration fails leaves no stage behind.
     registry_.set_current_plugin({}, {});
-    throw;  // the handle stays open: stages registered so far point into it
+    std::set<std::string> old(before.begin(), before.end());
+    for (const auto& n : registry_.names())
+      if (!old.count(n)) registry_.remove(n);
+    throw;
   }
   registry_.set_current_plugin({}, {});
   std::set<std::string> old(before.begin(), before.end());

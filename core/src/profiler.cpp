@@ -67,10 +67,10 @@ void Profiler::record(std::size_t node, Clock::time_point start, Clock::time_poi
   }
 }
 
-void Profiler::count_drop(std::size_t node, const std::string& reason) {
+void Profiler::count_drop(std::size_t node, const std::string& reason, uint64_t frames) {
   Slot& s = *slots_[node];
   std::lock_guard<std::mutex> lock(s.mu);
-  ++s.dropped[reason];
+  s.dropped[reason] += frames;
 }
 
 std::vector<NodeStats> Profiler::stats() const {

@@ -36,7 +36,7 @@ class Profiler {
   bool tracing() const { return trace_; }
 
   void record(std::size_t node, Clock::time_point start, Clock::time_point end, int64_t frame_ts);
-  void count_drop(std::size_t node, const std::string& reason);
+  void count_drop(std::size_t node, const std::string& reason, uint64_t frames = 1);
 
   std::vector<NodeStats> stats() const;
   uint64_t dropped_total() const;

@@ -36,6 +36,7 @@ class Registry {
   }
 
   const StageEntry* find(const std::string& name) const;
+  void remove(const std::string& name) { entries_.erase(name); }
   std::vector<std::string> names() const;
   const std::map<std::string, StageEntry>& entries() const { return entries_; }
 

@@ -55,8 +55,13 @@ class Context {
   void emit(std::size_t i, Packet p);  // forward a packet as is (fan-out without copy)
 
   // A frame that a stage drops on purpose (e.g. sync with no partner) is counted under this reason.
-  void drop(std::string reason) { drop_reason_ = std::move(reason); }
+  // `frames` > 1 counts several at once (a sync flushing unmatched stamps, a source skipping bad index lines).
+  void drop(std::string reason, uint64_t frames = 1) {
+    drop_reason_ = std::move(reason);
+    drop_count_ = frames;
+  }
   const std::string& drop_reason() const { return drop_reason_; }
+  uint64_t drop_count() const { return drop_count_; }
 
  private:
   const Packet* const* in_;
@@ -64,6 +69,7 @@ class Context {
   std::size_t n_in_, n_out_;
   int64_t ts_;
   std::string drop_reason_;
+  uint64_t drop_count_ = 0;
 };
 
 class Stage {

@@ -1,0 +1,11 @@
+add_subdirectory(plugins)
+set(GF_CORE_TEST_DEFS GF_TEST_PLUGIN_DIR="${PROJECT_BINARY_DIR}/tests/plugins")
+foreach(t packet contract graph_validation plugin_loader executor profiler)
+  graspflow_test(test_${t} SOURCES test_${t}.cpp LIBS graspflow_core TBB::tbb LABELS core)
+  target_compile_definitions(test_${t} PRIVATE ${GF_CORE_TEST_DEFS})
+  add_dependencies(test_${t} graspflow_test_testing graspflow_test_noentry graspflow_test_badabi
+                   graspflow_test_dupe graspflow_test_unresolved)
+endforeach()
+graspflow_test(test_cli SOURCES test_cli.cpp LIBS graspflow_core LABELS core)
+target_compile_definitions(test_cli PRIVATE ${GF_CORE_TEST_DEFS} GF_CLI="$<TARGET_FILE:graspflow>")
+add_dependencies(test_cli graspflow graspflow_test_testing)

@@ -1,0 +1,125 @@
+// The `graspflow` command: exit codes (0 ok, 1 invalid input, 2 usage), validate, run, inspect, dot.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sys/wait.h>
+
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+struct Result {
+  int code;
+  std::string out;
+};
+Result sh(const std::string& args, bool merge_stderr = true) {
+  std::string cmd = std::string(GF_CLI) + " " + args + (merge_stderr ? " 2>&1" : " 2>/dev/null");
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  while (std::size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
+  int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+const std::string kPlug = std::string("--plugin-path ") + GF_TEST_PLUGIN_DIR;
+const std::string kGraphs = GF_SOURCE_DIR "/tests/core/graphs/";
+bool has(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
+std::size_t count_lines(const std::string& s) { return std::size_t(std::count(s.begin(), s.end(), '\n')); }
+}  // namespace
+
+TEST(Cli, ExitCodes) {
+  EXPECT_EQ(sh("--help").code, 0);
+  EXPECT_EQ(sh("").code, 2);
+  EXPECT_EQ(sh("nosuchcommand").code, 2);
+  EXPECT_EQ(sh("run").code, 2);  // GRAPH missing
+  EXPECT_EQ(sh("run " + kGraphs + "count.json --threads 0").code, 2);
+  for (const char* c : {"inspect", "validate", "run", "dot"}) EXPECT_EQ(sh(std::string(c) + " --help").code, 0) << c;
+}
+
+TEST(Cli, ValidateOkAndErrors) {
+  auto ok = sh("validate " + kPlug + " " + kGraphs + "chain.json " + kGraphs + "count.json");
+  EXPECT_EQ(ok.code, 0) << ok.out;
+  EXPECT_TRUE(has(ok.out, "chain.json: ok")) << ok.out;
+  auto bad = sh("validate " + kPlug + " " + kGraphs + "chain.json " + GF_SOURCE_DIR "/tests/core/graphs_bad/07_unknown_stage.json");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_TRUE(has(bad.out, "/nodes/0/stage: [node a] unknown stage `ad`; did you mean `add`?")) << bad.out;
+  auto j = sh("validate --json " + kPlug + " " + GF_SOURCE_DIR "/tests/core/graphs_bad/16_cycle_two_nodes.json", false);
+  EXPECT_EQ(j.code, 1);
+  auto doc = nlohmann::json::parse(j.out);
+  EXPECT_EQ(doc.begin().value()[0]["node"], "a");
+  auto set = sh("validate " + kPlug + " " + kGraphs + "chain.json --set a.k=abc");
+  EXPECT_EQ(set.code, 1);
+  EXPECT_TRUE(has(set.out, "--set a.k=abc: [node a] param `k`: expected an integer, got \"abc\"")) << set.out;
+}
+
+TEST(Cli, RunPrintsJsonLinesSameForAnyThreadCount) {
+  auto one = sh("run -q " + kPlug + " " + kGraphs + "count.json", false);
+  ASSERT_EQ(one.code, 0) << one.out;
+  EXPECT_EQ(count_lines(one.out), 200u);
+  auto first = nlohmann::json::parse(one.out.substr(0, one.out.find('\n')));
+  EXPECT_EQ(first["frame"], 0);
+  EXPECT_EQ(first["outputs"]["plus"], 5);
+  EXPECT_DOUBLE_EQ(first["t"].get<double>(), 1.0);
+  auto two = sh("run -q --threads 2 " + kPlug + " " + kGraphs + "count.json", false);
+  EXPECT_EQ(two.out, one.out);
+  auto set = sh("run -q " + kPlug + " " + kGraphs + "count.json --set plus.k=0 --set src.count=3", false);
+  EXPECT_EQ(count_lines(set.out), 3u);
+  EXPECT_TRUE(has(set.out, "\"plus\":0")) << set.out;
+}
+
+TEST(Cli, RunProfileTraceAndOutFolder) {
+  fs::path dir = fs::temp_directory_path() / "gf_cli_run";
+  fs::remove_all(dir);
+  auto r = sh("run " + kPlug + " " + kGraphs + "count.json --profile --out " + dir.string() + " --trace " + (dir / "t.json").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(has(r.out, "run: 200 frames in, 200 with outputs, 0 dropped")) << r.out;
+  EXPECT_TRUE(has(r.out, "p99_us")) << r.out;
+  EXPECT_TRUE(has(r.out, "plus (add)")) << r.out;
+  std::ifstream f(dir / "outputs.jsonl");
+  std::string all((std::istreambuf_iterator<char>(f)), {});
+  EXPECT_EQ(count_lines(all), 200u);
+  std::ifstream s(dir / "summary.json");
+  auto summary = nlohmann::json::parse(s);
+  EXPECT_EQ(summary["frames"], 200);
+  std::ifstream t(dir / "t.json");
+  auto trace = nlohmann::json::parse(t);
+  EXPECT_GE(trace["traceEvents"].size(), 600u);  // 3 nodes x 200 frames, + metadata
+  for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+}
+
+TEST(Cli, RunBindsAStreamToGraphInputs) {
+  auto r = sh("run -q " + kPlug + " " + kGraphs + "needs_value.json --stream /dev/null --source counter_source --set source.count=4", false);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(count_lines(r.out), 4u);
+  EXPECT_TRUE(has(r.out, "\"plus\":4")) << r.out;
+  auto no_src = sh("run " + kPlug + " " + kGraphs + "chain.json");
+  EXPECT_EQ(no_src.code, 2) << no_src.out;
+  EXPECT_TRUE(has(no_src.out, "has no source node")) << no_src.out;
+  auto bad = sh("run " + kPlug + " " + kGraphs + "chain.json --stream /dev/null --source counter_source");
+  EXPECT_EQ(bad.code, 1) << bad.out;
+  EXPECT_TRUE(has(bad.out, "graph input `x` (int) is not provided by source `counter_source`")) << bad.out;
+}
+
+TEST(Cli, InspectAndDot) {
+  auto all = sh("inspect " + kPlug);
+  EXPECT_EQ(all.code, 0) << all.out;
+  EXPECT_TRUE(has(all.out, "counter_source")) << all.out;
+  EXPECT_TRUE(has(all.out, "warning:")) << "broken test plugins are reported loudly";
+  auto one = sh("inspect add " + kPlug, false);
+  EXPECT_TRUE(has(one.out, "delay_us : int = 0 us  [0, 1000000]")) << one.out;
+  auto j = sh("inspect add --json " + kPlug, false);
+  auto doc = nlohmann::json::parse(j.out);
+  EXPECT_EQ(doc["name"], "add");
+  EXPECT_EQ(doc["plugin"], "testing");
+  auto unknown = sh("inspect ad " + kPlug);
+  EXPECT_EQ(unknown.code, 1);
+  EXPECT_TRUE(has(unknown.out, "did you mean `add`?")) << unknown.out;
+  auto dot = sh("dot " + kPlug + " " + kGraphs + "chain.json", false);
+  EXPECT_EQ(dot.code, 0);
+  EXPECT_TRUE(has(dot.out, "digraph \"chain\"")) << dot.out;
+  EXPECT_TRUE(has(dot.out, "\"a\" -> \"b\" [label=\"sum -> a\\nint\"]")) << dot.out;
+}
