@@ -1,0 +1,57 @@
+// hsv_threshold: select the pixels of an RGB image whose HSV colour lies inside a box.
+//
+// The mask is bit for bit what OpenCV gives for
+//   cv::cvtColor(rgb, hsv, cv::COLOR_RGB2HSV); cv::inRange(hsv, {h0, s0, v0}, {h1, s1, v1}, mask);
+// and, when the hue range wraps around 180 (h0 > h1, e.g. [170, 10] for red), the OR of the two ranges
+// [h0, 179] and [0, h1]. It is computed without any HSV image: the constructor runs cv::cvtColor once over
+// all 2^24 RGB colours and stores the decision in a 2 MiB bit table (exact by construction, about 40 ms);
+// apply() is then one table look-up per pixel (about 0.3 ms for 640x480 on one core).
+//
+//   gf::vision::HsvThreshold red({.hue = {170, 10}, .saturation = {120, 255}, .value = {70, 255}});
+//   cv::Mat mask = red.apply(rgb);  // CV_8UC1, 255 inside the box
+//
+// Thread safety: apply() is const and may run on several frames at once.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace gf::vision {
+
+struct HsvConfig {
+  std::pair<int, int> hue{170, 10};          // OpenCV units 0-179; lo > hi wraps around 180
+  std::pair<int, int> saturation{120, 255};  // 0-255, lo <= hi
+  std::pair<int, int> value{70, 255};        // 0-255, lo <= hi
+};
+
+class HsvThreshold {
+ public:
+  // Throws std::invalid_argument when a bound lies outside its range or saturation/value lo > hi.
+  explicit HsvThreshold(const HsvConfig& config);
+
+  // rgb: CV_8UC3 in RGB order. Throws std::invalid_argument on another type or an empty image.
+  cv::Mat apply(const cv::Mat& rgb) const;
+  void apply(const cv::Mat& rgb, cv::Mat& mask) const;
+
+  bool selects(uint8_t r, uint8_t g, uint8_t b) const {
+    const uint32_t i = (uint32_t(r) << 16) | (uint32_t(g) << 8) | b;
+    return ((*bits_)[i >> 6] >> (i & 63)) & 1u;
+  }
+  const HsvConfig& config() const { return config_; }
+
+ private:
+  HsvConfig config_;
+  std::shared_ptr<const std::vector<uint64_t>> bits_;  // 2^24 bits, index r<<16 | g<<8 | b
+};
+
+// One-shot form (builds the table each call: use HsvThreshold for a stream).
+cv::Mat hsv_threshold(const cv::Mat& rgb, const HsvConfig& config);
+
+// The OpenCV reference: cvtColor + inRange (two OR-ed when the hue wraps). Tests and benches compare with it.
+cv::Mat hsv_threshold_reference(const cv::Mat& rgb, const HsvConfig& config);
+
+}  // namespace gf::vision

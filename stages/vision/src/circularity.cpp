@@ -1,0 +1,77 @@
+#include "graspflow/stages/vision/circularity.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "graspflow/stages/vision/contour_tools.hpp"
+
+namespace gf::vision {
+
+namespace {
+
+std::string fmt(const char* f, double a, double b = 0) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, f, a, b);
+  return buf;
+}
+
+}  // namespace
+
+BlobClass classify_circularity(const Blobs& blobs, const CircularityConfig& cfg) {
+  BlobClass out;
+  if (cfg.blob_index < 0 || cfg.blob_index >= int(blobs.items.size())) {
+    out.reason = blobs.items.empty() ? "no blob" + (blobs.reason.empty() ? "" : " (" + blobs.reason + ")")
+                                     : "no blob at index " + std::to_string(cfg.blob_index) + " (" +
+                                           std::to_string(blobs.items.size()) + " blobs)";
+    return out;
+  }
+  const Blob& b = blobs.items[cfg.blob_index];
+  out.circularity = b.contour.empty()
+                        ? (b.perimeter_px > 0 ? 4 * M_PI * b.area_px / (b.perimeter_px * b.perimeter_px) : 0)
+                        : circularity_of(b.area_px, b.contour);
+  const bool known_size = blobs.image_size.width > 0 && blobs.image_size.height > 0;
+  const auto sides = known_size ? borders_touched(b.bbox, blobs.image_size, cfg.border_margin_px)
+                                : std::vector<std::string>{};
+  if (sides.empty() && !(b.touches_border && !known_size)) {
+    out.kind = out.circularity >= cfg.threshold ? BlobClass::Standing : BlobClass::Lying;
+    return out;
+  }
+  if (!known_size) {
+    out.reason = "blob touches the image border and the image size is unknown";
+    return out;
+  }
+
+  // Cut by the border: decide from the free contour.
+  const std::string cut = "cut by the " + join_words(sides) + " border";
+  const int m = cfg.border_margin_px;
+  const cv::Size s = blobs.image_size;
+  std::vector<cv::Point> free;
+  for (const auto& p : b.contour)
+    if (p.x > m && p.y > m && p.x < s.width - 1 - m && p.y < s.height - 1 - m) free.push_back(p);
+  const CircleFit c = fit_circle(free);
+  const double size = std::max(b.bbox.width, b.bbox.height);
+  if (free.size() < 8 || !c.valid) {
+    out.reason = cut + ": too little free contour to decide";
+    return out;
+  }
+  const bool fits_inside = b.area_px <= 1.1 * M_PI * (c.radius + 1) * (c.radius + 1);
+  if (c.rms <= std::max(1.0, 0.03 * c.radius) && c.span_rad >= M_PI / 2 && fits_inside &&
+      c.radius <= 3 * size) {
+    out.kind = BlobClass::Standing;
+    out.reason = cut + fmt(": free contour is a circular arc (R = %.1f px, RMS %.2f px)", c.radius, c.rms);
+    return out;
+  }
+  const bool straight = c.rms > std::max(1.5, 0.06 * c.radius) || c.radius > 3 * size;
+  if (straight && out.circularity < cfg.threshold) {
+    out.kind = BlobClass::Lying;
+    out.reason =
+        cut + fmt(": free contour has straight edges (circle fit RMS %.1f px, R = %.0f px)", c.rms, c.radius);
+    return out;
+  }
+  out.reason =
+      cut + fmt(": undecided (circle fit RMS %.2f px over %.0f deg)", c.rms, c.span_rad * 180 / M_PI);
+  return out;
+}
+
+}  // namespace gf::vision
