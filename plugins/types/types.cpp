@@ -121,7 +121,8 @@ GF_REGISTER_PORT_TYPE(Grasp, "grasp", "grasp plan: mode, grasp point, approach p
   return with_reason(Json{{"mode", to_string(g.mode)},
                           {"point_m", to_json(g.point)},
                           {"approach", to_json(g.approach)},
-                          {"yaw_deg", g.yaw_deg}},
+                          {"yaw_deg", g.yaw_deg},
+                          {"point_source", g.point_source}},
                      g.reason);
 });
 

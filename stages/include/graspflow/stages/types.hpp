@@ -132,6 +132,7 @@ struct Grasp {
   Eigen::Isometry3d approach = Eigen::Isometry3d::Identity();  // T_world_gripper at the approach
   double yaw_deg = 0;  // gripper yaw in the world
   std::string reason;  // why None
+  std::string point_source;  // what the grasp point came from: "cylinder" (axis segment centre) or "centroid"
 };
 
 inline const char* to_string(Grasp::Mode m) { return m == Grasp::Top ? "top" : m == Grasp::Side ? "side" : "none"; }

@@ -1,0 +1,1 @@
+graspflow_add_plugin(grasp SOURCES plugin.cpp pose_estimator.cpp LIBRARIES graspflow_types graspflow_stages_grasp)
