@@ -154,10 +154,10 @@ GraphSpec parse_graph(const std::string& text, const std::string& file, std::vec
     }
     diags.push_back({file, ptr + "/" + escape_pointer(key), node, msg});
   }
-  return parse_graph(doc, file, diags);
+  return parse_graph_json(doc, file, diags);
 }
 
-GraphSpec parse_graph(const Json& doc, const std::string& file, std::vector<Diagnostic>& diags) {
+GraphSpec parse_graph_json(const Json& doc, const std::string& file, std::vector<Diagnostic>& diags) {
   GraphSpec s;
   s.file = file;
   auto err = [&](std::string ptr, std::string node, std::string msg) {

@@ -130,7 +130,9 @@ TEST_F(Exec, NeverMoreFramesInFlightThanTheBound) {
     int64_t max_between = out.back().values[0];
     EXPECT_LE(max_between, bound);
     EXPECT_LE(sum.max_in_flight_seen, uint64_t(bound));
-    if (bound > 1) EXPECT_GE(max_between, 2) << "frames were not pipelined";
+    if (bound > 1) {
+      EXPECT_GE(max_between, 2) << "frames were not pipelined";
+    }
   }
 }
 

@@ -50,7 +50,7 @@ struct GraphSpec {
 // Parse JSON text into a spec. Structural problems (not JSON, wrong types, missing keys) are appended to
 // `diags`; the returned spec holds whatever could be read.
 GraphSpec parse_graph(const std::string& text, const std::string& file, std::vector<Diagnostic>& diags);
-GraphSpec parse_graph(const Json& doc, const std::string& file, std::vector<Diagnostic>& diags);
+GraphSpec parse_graph_json(const Json& doc, const std::string& file, std::vector<Diagnostic>& diags);
 // Read a file; a missing or unreadable file is a diagnostic too.
 GraphSpec read_graph_file(const std::string& path, std::vector<Diagnostic>& diags);
 
