@@ -1,0 +1,13 @@
+// The `vision` plugin: hsv_threshold, blob_detect, circularity, contour_axis, verify.
+#include "graspflow/core/plugin.hpp"
+#include "nodes.hpp"
+
+static void register_vision(gf::Registry* r) {
+  gf::vision::register_hsv_threshold(*r);
+  gf::vision::register_blob_detect(*r);
+  gf::vision::register_circularity(*r);
+  gf::vision::register_contour_axis(*r);
+  gf::vision::register_verify(*r);
+}
+
+GF_PLUGIN("vision", "0.1.0", register_vision)
