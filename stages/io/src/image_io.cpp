@@ -1,0 +1,120 @@
+#include "graspflow/stages/io/image_io.hpp"
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+namespace gf::io {
+namespace {
+
+ImageLoad fail(const std::string& path, const char* reason, const std::string& what) {
+  ImageLoad r;
+  r.reason = reason;
+  r.message = path + ": " + what;
+  return r;
+}
+
+const char* depth_name(int depth) {
+  switch (depth) {
+    case CV_8U:
+      return "8-bit";
+    case CV_16U:
+      return "16-bit";
+    default:
+      return "non-integer";
+  }
+}
+
+// Reads the whole file and checks the PNG signature; on failure fills `err`.
+bool read_png(const std::string& path, std::vector<uchar>& bytes, ImageLoad& err) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    err = fail(path, "missing file", "no such image file");
+    return false;
+  }
+  std::ifstream f(path, std::ios::binary);
+  bytes.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  static const unsigned char kSig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (bytes.size() < 8 || std::memcmp(bytes.data(), kSig, 8) != 0) {
+    err = fail(path, "not a png", bytes.empty() ? "file is empty" : "not a PNG file (bad signature)");
+    return false;
+  }
+  // A complete PNG ends with the IEND chunk (12 bytes: length 0, "IEND", CRC). libpng reads a truncated file
+  // up to where it stops and may hand back a partly filled image, so check the end explicitly.
+  static const unsigned char kIend[8] = {0, 0, 0, 0, 'I', 'E', 'N', 'D'};
+  if (bytes.size() < 8 + 12 || std::memcmp(bytes.data() + bytes.size() - 12, kIend, 8) != 0) {
+    err = fail(path, "unreadable image", "PNG is truncated (no IEND chunk at the end)");
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+cv::Mat depth_to_metres(const cv::Mat& raw, double depth_scale) {
+  cv::Mat out(raw.size(), CV_32FC1);
+  const float inv = float(1.0 / depth_scale);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int r = 0; r < raw.rows; ++r) {
+    const uint16_t* in = raw.ptr<uint16_t>(r);
+    float* o = out.ptr<float>(r);
+    for (int c = 0; c < raw.cols; ++c) o[c] = in[c] ? float(in[c]) * inv : nan;
+  }
+  return out;
+}
+
+ImageLoad load_rgb_png(const std::string& path) {
+  ImageLoad r;
+  std::vector<uchar> bytes;
+  if (!read_png(path, bytes, r)) return r;
+  cv::Mat m;
+  try {
+    m = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    return fail(path, "unreadable image", std::string("PNG decoder failed: ") + e.what());
+  }
+  if (m.empty()) return fail(path, "unreadable image", "PNG is corrupt (decoder returned no image)");
+  if (m.depth() == CV_16U) m.convertTo(m, CV_8U, 1.0 / 257.0);
+  if (m.depth() != CV_8U) return fail(path, "unreadable image", "unsupported PNG sample format");
+  switch (m.channels()) {
+    case 1:
+      cv::cvtColor(m, r.mat, cv::COLOR_GRAY2RGB);
+      break;
+    case 3:
+      cv::cvtColor(m, r.mat, cv::COLOR_BGR2RGB);
+      break;
+    case 4:
+      cv::cvtColor(m, r.mat, cv::COLOR_BGRA2RGB);
+      break;
+    default:
+      return fail(path, "unreadable image", "PNG with " + std::to_string(m.channels()) + " channels");
+  }
+  return r;
+}
+
+ImageLoad load_depth_png(const std::string& path, double depth_scale) {
+  ImageLoad r;
+  std::vector<uchar> bytes;
+  if (!read_png(path, bytes, r)) return r;
+  cv::Mat m;
+  try {
+    m = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    return fail(path, "unreadable image", std::string("PNG decoder failed: ") + e.what());
+  }
+  if (m.empty()) return fail(path, "unreadable image", "PNG is corrupt (decoder returned no image)");
+  if (m.type() != CV_16UC1)
+    return fail(path, "wrong depth format",
+                std::string("depth PNG is ") + depth_name(m.depth()) + " with " +
+                    std::to_string(m.channels()) +
+                    " channel(s); a depth image must be 16-bit single channel (" +
+                    std::to_string(int(depth_scale)) + " units per metre)");
+  r.mat = depth_to_metres(m, depth_scale);
+  return r;
+}
+
+}  // namespace gf::io

@@ -1,0 +1,184 @@
+#include "graspflow/stages/io/pcd_reader.hpp"
+
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/io/pcd_io.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+
+#include "graspflow/stages/io/tum_index.hpp"
+
+namespace fs = std::filesystem;
+
+namespace gf::io {
+namespace {
+
+const pcl::PCLPointField* field(const pcl::PCLPointCloud2& c, const char* name) {
+  for (const auto& f : c.fields)
+    if (f.name == name) return &f;
+  return nullptr;
+}
+
+float read_float(const uint8_t* p, const pcl::PCLPointField& f) {
+  switch (f.datatype) {
+    case pcl::PCLPointField::FLOAT32: {
+      float v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+    case pcl::PCLPointField::FLOAT64: {
+      double v;
+      std::memcpy(&v, p, 8);
+      return float(v);
+    }
+    default:
+      return std::numeric_limits<float>::quiet_NaN();
+  }
+}
+
+}  // namespace
+
+std::optional<IntrinsicsFit> fit_intrinsics(const cv::Mat& grid) {
+  // Two independent 2-parameter linear fits: u = fx*(x/z) + cx, v = fy*(y/z) + cy.
+  double su = 0, suu = 0, sU = 0, suU = 0, sv = 0, svv = 0, sV = 0, svV = 0;
+  long n = 0;
+  for (int r = 0; r < grid.rows; ++r)
+    for (int c = 0; c < grid.cols; ++c) {
+      const cv::Vec3f p = grid.at<cv::Vec3f>(r, c);
+      if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]) || p[2] <= 0) continue;
+      const double a = p[0] / p[2], b = p[1] / p[2];
+      su += a, suu += a * a, sU += c, suU += a * c;
+      sv += b, svv += b * b, sV += r, svV += b * r;
+      ++n;
+    }
+  if (n < 16) return std::nullopt;
+  const double du = n * suu - su * su, dv = n * svv - sv * sv;
+  if (!(du > 1e-12 * n * n) || !(dv > 1e-12 * n * n)) return std::nullopt;
+  IntrinsicsFit f;
+  f.fx = (n * suU - su * sU) / du;
+  f.cx = (sU - f.fx * su) / n;
+  f.fy = (n * svV - sv * sV) / dv;
+  f.cy = (sV - f.fy * sv) / n;
+  f.points = int(n);
+  double eu = 0, ev = 0;
+  for (int r = 0; r < grid.rows; ++r)
+    for (int c = 0; c < grid.cols; ++c) {
+      const cv::Vec3f p = grid.at<cv::Vec3f>(r, c);
+      if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]) || p[2] <= 0) continue;
+      eu += std::pow(f.fx * p[0] / p[2] + f.cx - c, 2);
+      ev += std::pow(f.fy * p[1] / p[2] + f.cy - r, 2);
+    }
+  f.rms_u_px = std::sqrt(eu / n);
+  f.rms_v_px = std::sqrt(ev / n);
+  return f;
+}
+
+PcdFrame read_pcd(const std::string& file) {
+  pcl::PCLPointCloud2 cloud;
+  Eigen::Vector4f origin;
+  Eigen::Quaternionf orientation;
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw PcdError("missing file", file + ": no such PCD file");
+  pcl::PCDReader reader;
+  int rc = -1;
+  try {
+    int version = 0;
+    rc = reader.read(file, cloud, origin, orientation, version);
+  } catch (const std::exception& e) {
+    throw PcdError("unreadable pcd", file + ": PCD reader failed: " + e.what());
+  }
+  if (rc < 0)
+    throw PcdError("unreadable pcd",
+                   file + ": not a readable PCD file (PCL error " + std::to_string(rc) + ")");
+  if (cloud.height <= 1)
+    throw PcdError("not organized",
+                   file + ": cloud is not organized (" + std::to_string(cloud.width) + "x" +
+                       std::to_string(cloud.height) +
+                       "); pcd_source needs an image grid (height > 1) to make depth images");
+  const auto* fx = field(cloud, "x");
+  const auto* fy = field(cloud, "y");
+  const auto* fz = field(cloud, "z");
+  if (!fx || !fy || !fz) throw PcdError("no xyz", file + ": cloud has no x, y, z fields");
+  const auto* frgb = field(cloud, "rgb");
+  if (!frgb) frgb = field(cloud, "rgba");
+  if (cloud.point_step == 0 || cloud.data.size() < std::size_t(cloud.row_step) * cloud.height)
+    throw PcdError("unreadable pcd", file + ": point data is shorter than the header says");
+
+  PcdFrame out;
+  out.file = file;
+  const int W = int(cloud.width), H = int(cloud.height);
+  cv::Mat grid(H, W, CV_32FC3);
+  out.depth.create(H, W, CV_32FC1);
+  cv::Mat rgb(H, W, CV_8UC3);
+  uint32_t first_rgb = 0;
+  bool rgb_varies = false, rgb_seen = false;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int r = 0; r < H; ++r)
+    for (int c = 0; c < W; ++c) {
+      const uint8_t* p =
+          cloud.data.data() + std::size_t(r) * cloud.row_step + std::size_t(c) * cloud.point_step;
+      cv::Vec3f v(read_float(p + fx->offset, *fx), read_float(p + fy->offset, *fy),
+                  read_float(p + fz->offset, *fz));
+      const bool ok = std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]) && v[2] > 0;
+      grid.at<cv::Vec3f>(r, c) = ok ? v : cv::Vec3f(nan, nan, nan);
+      out.depth.at<float>(r, c) = ok ? v[2] : nan;
+      if (ok)
+        out.xyz.emplace_back(v[0], v[1], v[2]);
+      else
+        ++out.nan_points;
+      if (frgb && frgb->datatype != pcl::PCLPointField::FLOAT64) {
+        uint32_t packed;
+        std::memcpy(&packed, p + frgb->offset, 4);
+        rgb.at<cv::Vec3b>(r, c) = cv::Vec3b((packed >> 16) & 255, (packed >> 8) & 255, packed & 255);
+        if (!rgb_seen)
+          first_rgb = packed & 0xffffff, rgb_seen = true;
+        else if ((packed & 0xffffff) != first_rgb)
+          rgb_varies = true;
+      }
+    }
+  if (rgb_varies) out.rgb = rgb;
+  auto fit = fit_intrinsics(grid);
+  if (!fit)
+    throw PcdError("no intrinsics", file + ": too few finite points to fit intrinsics from the cloud");
+  out.fit = *fit;
+  out.camera.width = W;
+  out.camera.height = H;
+  out.camera.fx = fit->fx;
+  out.camera.fy = fit->fy;
+  out.camera.cx = fit->cx;
+  out.camera.cy = fit->cy;
+  out.camera.depth_scale = 1000;
+  Eigen::Isometry3d vp = Eigen::Isometry3d::Identity();
+  vp.linear() = orientation.cast<double>().normalized().toRotationMatrix();
+  vp.translation() = origin.head<3>().cast<double>();
+  out.has_viewpoint = !vp.isApprox(Eigen::Isometry3d::Identity(), 1e-9) && vp.translation().allFinite();
+  if (out.has_viewpoint) out.viewpoint = vp;
+  return out;
+}
+
+std::vector<std::string> list_pcd(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_regular_file(path, ec)) return {path};
+  if (!fs::is_directory(path, ec)) throw std::runtime_error(path + ": no such PCD file or folder");
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(path, ec))
+    if (e.is_regular_file() && e.path().extension() == ".pcd") out.push_back(e.path().string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::optional<int64_t> stamp_from_filename(const std::string& file) {
+  std::string stem = fs::path(file).stem().string();
+  // Take the trailing run of digits and dots ("frame_1305031102.175304" -> "1305031102.175304").
+  std::size_t i = stem.size();
+  while (i > 0 && (std::isdigit(static_cast<unsigned char>(stem[i - 1])) || stem[i - 1] == '.')) --i;
+  std::string num = stem.substr(i);
+  if (num.find('.') == std::string::npos || num.front() == '.')
+    return std::nullopt;  // "frame_0001" is an index
+  return parse_stamp_ns(num);
+}
+
+}  // namespace gf::io

@@ -1,0 +1,80 @@
+// Organized PCD reading (stages/io/pcd_reader) on the real pcl_table_scene_mug cloud, and a non-organized
+// one.
+#include <gtest/gtest.h>
+
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_types.h>
+
+#include <cmath>
+
+#include "graspflow/stages/io/pcd_reader.hpp"
+#include "io_test_util.hpp"
+
+using namespace gf::io;
+
+static const std::string kMug = GF_SHARED_DATA "/pcl_table_scene_mug/table_scene_mug_stereo_textured.pcd";
+
+TEST(PcdReader, RealTableSceneMug) {
+  PcdFrame f = read_pcd(kMug);
+  EXPECT_EQ(f.camera.width, 640);
+  EXPECT_EQ(f.camera.height, 480);
+  EXPECT_EQ(f.nan_points, 97920);
+  EXPECT_EQ(f.xyz.size(), 307200u - 97920u);
+  double zmin = 1e9, zmax = 0;
+  for (const auto& p : f.xyz) zmin = std::min(zmin, p.z()), zmax = std::max(zmax, p.z());
+  EXPECT_NEAR(zmin, 0.69, 0.005);
+  EXPECT_NEAR(zmax, 2.59, 0.005);
+  // Depth image: z on the grid, NaN elsewhere.
+  int finite = 0;
+  for (int r = 0; r < 480; ++r)
+    for (int c = 0; c < 640; ++c) finite += std::isfinite(f.depth.at<float>(r, c));
+  EXPECT_EQ(finite, 307200 - 97920);
+  // Fitted intrinsics. The cloud is an exact pinhole projection (the fit's residual is ~0.003 px), so the
+  // only slack needed is the README's own rounding: fx to 0.01 px (+-0.005), cx and cy to 0.1 px (+-0.05).
+  EXPECT_NEAR(f.camera.fx, 964.36, 0.006);
+  EXPECT_NEAR(f.camera.fy, 964.36, 0.006);
+  EXPECT_NEAR(f.camera.cx, 319.8, 0.05);
+  EXPECT_NEAR(f.camera.cy, 223.4, 0.05);
+  EXPECT_LT(f.fit.rms_u_px, 0.05);
+  EXPECT_LT(f.fit.rms_v_px, 0.05);
+  EXPECT_EQ(f.fit.points, 307200 - 97920);
+  // The file's header says VIEWPOINT 0 0 0 0 1 0 0 (qw qx qy qz = 0 1 0 0): a half turn about x.
+  EXPECT_TRUE(f.has_viewpoint);
+  EXPECT_TRUE(
+      f.viewpoint.rotation().isApprox(Eigen::Matrix3d(Eigen::Vector3d(1, -1, -1).asDiagonal()), 1e-6));
+  std::printf("fit: fx %.3f fy %.3f cx %.3f cy %.3f rms %.3f/%.3f px\n", f.camera.fx, f.camera.fy,
+              f.camera.cx, f.camera.cy, f.fit.rms_u_px, f.fit.rms_v_px);
+  EXPECT_FALSE(f.rgb.empty());  // rgba varies (a projected texture, but colour as the cloud stores it)
+}
+
+TEST(PcdReader, NotOrganizedIsAClearError) {
+  gf::io::test::TempDir d("pcd");
+  pcl::PointCloud<pcl::PointXYZ> c;
+  for (int i = 0; i < 100; ++i) c.push_back(pcl::PointXYZ(float(i) * 0.01f, 0, 1));
+  pcl::io::savePCDFileASCII(d / "flat.pcd", c);
+  try {
+    read_pcd(d / "flat.pcd");
+    FAIL() << "non-organized cloud accepted";
+  } catch (const PcdError& e) {
+    EXPECT_EQ(e.reason, "not organized");
+    EXPECT_NE(std::string(e.what()).find("flat.pcd"), std::string::npos);
+  }
+  gf::io::test::write_text(d / "junk.pcd", "not a pcd at all\n");
+  try {
+    read_pcd(d / "junk.pcd");
+    FAIL() << "junk accepted";
+  } catch (const PcdError& e) {
+    EXPECT_EQ(e.reason, "unreadable pcd");
+  }
+  EXPECT_THROW(read_pcd(d / "none.pcd"), PcdError);
+  auto files = list_pcd(d.str());
+  ASSERT_EQ(files.size(), 2u);
+  EXPECT_LT(files[0], files[1]);  // name order
+}
+
+TEST(PcdReader, StampFromFileName) {
+  EXPECT_EQ(stamp_from_filename("/x/1305031102.175304.pcd"), 1305031102175304000LL);
+  EXPECT_EQ(stamp_from_filename("frame_12.5.pcd"), 12'500'000'000LL);
+  EXPECT_FALSE(stamp_from_filename("frame_0001.pcd"));
+  EXPECT_FALSE(stamp_from_filename("mug.pcd"));
+}
