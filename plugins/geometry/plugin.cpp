@@ -1,0 +1,25 @@
+// Plugin `geometry`: 3D stages (back_project, centroid, masked_cloud, cylinder_ransac, plane_ransac,
+// plane_contour, cluster). Algorithms in stages/geometry; one adapter file per stage here.
+#include "graspflow/core/plugin.hpp"
+
+namespace gf {
+void register_back_project(Registry& r);
+void register_centroid(Registry& r);
+void register_masked_cloud(Registry& r);
+void register_cylinder_ransac(Registry& r);
+void register_plane_ransac(Registry& r);
+void register_plane_contour(Registry& r);
+void register_cluster(Registry& r);
+}  // namespace gf
+
+static void register_geometry(gf::Registry* r) {
+  gf::register_back_project(*r);
+  gf::register_centroid(*r);
+  gf::register_masked_cloud(*r);
+  gf::register_cylinder_ransac(*r);
+  gf::register_plane_ransac(*r);
+  gf::register_plane_contour(*r);
+  gf::register_cluster(*r);
+}
+
+GF_PLUGIN("geometry", "0.1.0", register_geometry)

@@ -1,0 +1,12 @@
+# 3D geometry: back-projection, centroids, organized-cloud normals, cylinder / plane RANSAC, support-plane
+# contour, Euclidean clustering. Plain functions on cv::Mat / Eigen / types.hpp (no runtime header).
+add_library(graspflow_stages_geometry STATIC
+  src/pinhole.cpp
+  src/back_project.cpp
+  src/normals.cpp
+  src/cylinder_fit.cpp
+  src/plane_fit.cpp
+  src/plane_contour.cpp
+  src/cluster.cpp)
+target_include_directories(graspflow_stages_geometry PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(graspflow_stages_geometry PUBLIC graspflow_stage_types opencv_core opencv_imgproc Eigen3::Eigen)

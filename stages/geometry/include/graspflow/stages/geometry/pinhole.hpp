@@ -1,0 +1,33 @@
+// Pinhole geometry shared by the geometry stages: pixel + depth to a camera-frame point (the inverse of
+// u = fx X/Z + cx, v = fy Y/Z + cy; eq. 3.1-3.2 of the reference), the organized cloud of a depth image,
+// the pixel mask of a blob, and a robust depth read around a pixel.
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "graspflow/stages/types.hpp"
+
+namespace gf::geometry {
+
+// Camera-frame point of pixel (u, v) at depth z (metres along the optical axis).
+inline Eigen::Vector3d pixel_to_camera(double u, double v, double z, const Camera& cam) {
+  return {(u - cam.cx) * z / cam.fx, (v - cam.cy) * z / cam.fy, z};
+}
+
+// Organized camera-frame cloud of a depth image: CV_32FC3 (X, Y, Z) per pixel, NaN where depth is missing
+// (NaN, 0, negative or infinite). Throws std::invalid_argument when `depth` is not CV_32FC1.
+cv::Mat organized_cloud(const cv::Mat& depth, const Camera& cam);
+
+// CV_8UC1 mask of `size` with 255 inside the blob's outer contour (filled), or inside its bbox when the
+// contour is empty.
+cv::Mat blob_mask(const Blob& blob, cv::Size size);
+
+// Median of the valid depths in the (2 window_px + 1)^2 window around pixel (u, v), clipped to the image.
+// Returns NaN when no depth in the window is valid.
+double median_depth(const cv::Mat& depth, double u, double v, int window_px);
+
+// Throws std::invalid_argument naming `what` unless `m` is a non-empty matrix of `type`.
+void require_type(const cv::Mat& m, int type, const char* what);
+
+}  // namespace gf::geometry

@@ -1,0 +1,274 @@
+#include "graspflow/stages/geometry/cylinder_fit.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "rng.hpp"
+
+namespace gf::geometry {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct Model {
+  Eigen::Vector3d c;  // a point on the axis
+  Eigen::Vector3d a;  // unit direction
+  double r = 0;
+};
+
+// Any unit vector perpendicular to a unit vector.
+Eigen::Vector3d perpendicular(const Eigen::Vector3d& a) {
+  const Eigen::Vector3d t = std::abs(a.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  return a.cross(t).normalized();
+}
+
+struct Tester {
+  double thr, cos_angle;
+  // Radial residual and whether the point is an inlier.
+  bool test(const Model& m, const Eigen::Vector3d& p, const Eigen::Vector3d& n, double& res) const {
+    const Eigen::Vector3d q = p - m.c;
+    const Eigen::Vector3d d = q - q.dot(m.a) * m.a;
+    const double dist = d.norm();
+    res = dist - m.r;
+    return std::abs(res) <= thr && std::abs(n.dot(d)) >= cos_angle * dist;
+  }
+};
+
+// Axis point and radius from two points with normals, given the axis direction. False when degenerate.
+bool circle_from_two(const Eigen::Vector3d& a, const Eigen::Vector3d& p1, const Eigen::Vector3d& n1,
+                     const Eigen::Vector3d& p2, const Eigen::Vector3d& n2, double max_mismatch, Model& m) {
+  const Eigen::Vector3d e1 = perpendicular(a), e2 = a.cross(e1);
+  const Eigen::Vector2d q1(p1.dot(e1), p1.dot(e2)), q2(p2.dot(e1), p2.dot(e2));
+  Eigen::Vector2d m1(n1.dot(e1), n1.dot(e2)), m2(n2.dot(e1), n2.dot(e2));
+  if (m1.norm() < 0.5 || m2.norm() < 0.5) return false;  // normals far from perpendicular to the axis
+  m1.normalize();
+  m2.normalize();
+  // q1 + t m1 = q2 + s m2
+  const double det = m1.x() * (-m2.y()) - m1.y() * (-m2.x());
+  if (std::abs(det) < 0.05) return false;
+  const Eigen::Vector2d b = q2 - q1;
+  const double t = (b.x() * (-m2.y()) - b.y() * (-m2.x())) / det;
+  const double s = (m1.x() * b.y() - m1.y() * b.x()) / det;
+  if (std::abs(std::abs(t) - std::abs(s)) > max_mismatch) return false;
+  const Eigen::Vector2d c2 = q1 + t * m1;
+  m.a = a;
+  m.c = c2.x() * e1 + c2.y() * e2;
+  m.r = 0.5 * (std::abs(t) + std::abs(s));
+  return true;
+}
+
+// Gauss-Newton on the radial residuals of `pts`. Direction: 2 DOF, or the yaw about `u` only when u != 0.
+void refine(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& u, Model& m) {
+  const bool constrained = u.squaredNorm() > 0;
+  auto cost = [&](const Model& mm) {
+    double s = 0;
+    for (const auto& p : pts) {
+      const Eigen::Vector3d q = p - mm.c;
+      const double r = (q - q.dot(mm.a) * mm.a).norm() - mm.r;
+      s += r * r;
+    }
+    return s;
+  };
+  double cur = cost(m);
+  for (int it = 0; it < 15; ++it) {
+    Eigen::Vector3d e1, e2;
+    if (constrained) {
+      e1 = u.cross(m.a).normalized();  // yaw direction, perpendicular to u and the axis
+      e2 = m.a.cross(e1);
+    } else {
+      e1 = perpendicular(m.a);
+      e2 = m.a.cross(e1);
+    }
+    Eigen::Matrix<double, 5, 5> H = Eigen::Matrix<double, 5, 5>::Zero();
+    Eigen::Matrix<double, 5, 1> g = Eigen::Matrix<double, 5, 1>::Zero();
+    for (const auto& p : pts) {
+      const Eigen::Vector3d q = p - m.c;
+      const double qa = q.dot(m.a);
+      const Eigen::Vector3d d = q - qa * m.a;
+      const double dist = d.norm();
+      if (dist < 1e-9) continue;
+      const Eigen::Vector3d un = d / dist;
+      const double u1 = un.dot(e1), u2 = un.dot(e2);
+      Eigen::Matrix<double, 5, 1> J;
+      // d dist / d(x, y, alpha, beta, r): axis point moves along e1, e2; direction tilts towards e1, e2.
+      J << -u1, -u2, -qa * u1, -qa * u2, -1;
+      if (constrained) J(3) = 0;
+      const double res = dist - m.r;
+      H.noalias() += J * J.transpose();
+      g.noalias() += J * res;
+    }
+    if (constrained) H(3, 3) = 1;  // beta is not a parameter
+    H.diagonal() *= 1 + 1e-9;
+    const Eigen::Matrix<double, 5, 1> delta = -H.ldlt().solve(g);
+    if (!delta.allFinite()) break;
+    double step = 1;
+    bool improved = false;
+    Model trial;
+    for (int h = 0; h < 6; ++h, step *= 0.5) {
+      trial.c = m.c + step * (delta(0) * e1 + delta(1) * e2);
+      trial.a = (m.a + step * (delta(2) * e1 + (constrained ? 0.0 : delta(3)) * e2)).normalized();
+      if (constrained) trial.a = (trial.a - trial.a.dot(u) * u).normalized();
+      trial.r = m.r + step * delta(4);
+      const double c = cost(trial);
+      if (c <= cur) {
+        improved = true;
+        cur = c;
+        break;
+      }
+    }
+    if (!improved) break;
+    const double change = (trial.c - m.c).norm() + (trial.a - m.a).norm() + std::abs(trial.r - m.r);
+    m = trial;
+    if (change < 1e-10) break;
+  }
+}
+
+}  // namespace
+
+double axis_yaw_deg(const Eigen::Vector3d& axis) {
+  double y = std::atan2(axis.y(), axis.x()) * 180 / kPi;
+  while (y > 90) y -= 180;
+  while (y <= -90) y += 180;
+  return y;
+}
+
+Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
+  const auto& P = cloud.xyz;
+  const auto& N = cloud.normals;
+  if (N.size() != P.size())
+    throw std::invalid_argument("cylinder fit needs a normal per point (" + std::to_string(P.size()) +
+                                " points, " + std::to_string(N.size()) + " normals)");
+  Cylinder out;
+  out.candidates = int(P.size());
+  if (int(P.size()) < std::max(cfg.min_points, 2)) {
+    out.reason = "too few points for a cylinder fit: " + std::to_string(P.size()) + " < min_points " +
+                 std::to_string(cfg.min_points) + (cloud.reason.empty() ? "" : " (" + cloud.reason + ")");
+    return out;
+  }
+  Eigen::Vector3d u = cfg.axis_perpendicular_to;
+  if (u.squaredNorm() > 0) u.normalize();
+  const bool constrained = u.squaredNorm() > 0;
+  const Tester tester{cfg.distance_threshold_m, std::cos(cfg.normal_angle_deg * kPi / 180)};
+  const double thr2 = cfg.distance_threshold_m * cfg.distance_threshold_m;
+  const auto [rmin, rmax] = cfg.radius_range_m;
+
+  Rng rng(cfg.seed);
+  std::vector<std::size_t> sample;
+  if (int(P.size()) <= cfg.score_points) {
+    for (std::size_t i = 0; i < P.size(); ++i) sample.push_back(i);
+  } else {
+    for (int i = 0; i < cfg.score_points; ++i) sample.push_back(rng.below(P.size()));
+  }
+
+  // RANSAC (MSAC score) with adaptive stop.
+  Model best;
+  double best_cost = std::numeric_limits<double>::infinity();
+  int best_inl = 0;
+  long needed = cfg.max_iterations;
+  int it = 0;
+  for (; it < cfg.max_iterations && it < needed; ++it) {
+    const std::size_t i = rng.below(P.size()), j = rng.below(P.size());
+    if (i == j) continue;
+    Eigen::Vector3d a = N[i].cross(N[j]);
+    if (a.norm() < 0.1) continue;  // normals too close to parallel
+    if (constrained) a -= a.dot(u) * u;
+    if (a.norm() < 1e-6) continue;
+    a.normalize();
+    Model m;
+    if (!circle_from_two(a, P[i], N[i], P[j], N[j], 2 * cfg.distance_threshold_m, m)) continue;
+    if (m.r < rmin || m.r > rmax) continue;
+    double cost = 0;
+    int inl = 0;
+    for (std::size_t k : sample) {
+      double res;
+      if (tester.test(m, P[k], N[k], res)) {
+        cost += res * res;
+        ++inl;
+      } else {
+        cost += thr2;
+      }
+    }
+    if (cost < best_cost) {
+      best_cost = cost;
+      best = m;
+      best_inl = inl;
+      const double w = double(inl) / double(sample.size());
+      const double miss = 1 - w * w;
+      needed = miss <= 1e-12 ? 1 : long(std::ceil(std::log(1 - cfg.confidence) / std::log(miss)));
+      needed = std::max<long>(needed, 8);
+    }
+  }
+  if (best_inl == 0) {
+    out.reason = "no cylinder hypothesis with a radius in [" + std::to_string(rmin) + ", " +
+                 std::to_string(rmax) + "] m after " + std::to_string(it) + " iterations";
+    return out;
+  }
+
+  // Least squares on the inliers, re-selected between rounds.
+  std::vector<std::size_t> inliers;
+  std::vector<Eigen::Vector3d> fit_pts;
+  auto select = [&](const Model& m) {
+    inliers.clear();
+    for (std::size_t k = 0; k < P.size(); ++k) {
+      double res;
+      if (tester.test(m, P[k], N[k], res)) inliers.push_back(k);
+    }
+  };
+  for (int round = 0; round < 3; ++round) {
+    select(best);
+    if (inliers.size() < 5) break;
+    fit_pts.clear();
+    const double step = std::max(1.0, double(inliers.size()) / std::max(cfg.refine_points, 5));
+    for (double x = 0; x < double(inliers.size()); x += step) fit_pts.push_back(P[inliers[std::size_t(x)]]);
+    refine(fit_pts, constrained ? u : Eigen::Vector3d::Zero(), best);
+  }
+  select(best);
+
+  // Axis sign: mostly vertical points up, else yaw in (-90, 90].
+  Eigen::Vector3d a = best.a;
+  if (std::abs(a.z()) > 0.9) {
+    if (a.z() < 0) a = -a;
+  } else if (a.x() < 0 || (a.x() == 0 && a.y() < 0)) {
+    a = -a;
+  }
+  double tmin = std::numeric_limits<double>::infinity(), tmax = -tmin, ss = 0;
+  for (std::size_t k : inliers) {
+    const Eigen::Vector3d q = P[k] - best.c;
+    const double t = q.dot(a);
+    tmin = std::min(tmin, t);
+    tmax = std::max(tmax, t);
+    const double r = (q - t * a).norm() - best.r;
+    ss += r * r;
+  }
+  out.axis = a;
+  out.radius_m = best.r;
+  out.inliers = int(inliers.size());
+  if (!inliers.empty()) {
+    out.length_m = tmax - tmin;
+    out.center = best.c + 0.5 * (tmin + tmax) * a;
+    out.rms_m = std::sqrt(ss / double(inliers.size()));
+  } else {
+    out.center = best.c;
+  }
+  out.yaw_deg = axis_yaw_deg(a);
+  const double share = double(inliers.size()) / double(P.size());
+  if (best.r < rmin || best.r > rmax) {
+    out.reason = "radius " + std::to_string(best.r) + " m outside radius_range_m [" + std::to_string(rmin) +
+                 ", " + std::to_string(rmax) + "]: not the expected cylinder";
+  } else if (share < cfg.min_inlier_ratio) {
+    out.reason = "inlier share " + std::to_string(share) + " < min_inlier_ratio " +
+                 std::to_string(cfg.min_inlier_ratio) + ": not a cylinder";
+  } else {
+    out.valid = true;
+  }
+  return out;
+}
+
+}  // namespace gf::geometry

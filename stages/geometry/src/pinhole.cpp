@@ -1,0 +1,71 @@
+#include "graspflow/stages/geometry/pinhole.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+namespace gf::geometry {
+
+void require_type(const cv::Mat& m, int type, const char* what) {
+  if (m.empty()) throw std::invalid_argument(std::string(what) + " is empty");
+  if (m.type() != type)
+    throw std::invalid_argument(std::string(what) + " has OpenCV type " + cv::typeToString(m.type()) +
+                                ", expected " + cv::typeToString(type));
+}
+
+cv::Mat organized_cloud(const cv::Mat& depth, const Camera& cam) {
+  require_type(depth, CV_32FC1, "depth image");
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  cv::Mat xyz(depth.size(), CV_32FC3);
+  const float ifx = float(1.0 / cam.fx), ify = float(1.0 / cam.fy), cx = float(cam.cx), cy = float(cam.cy);
+  for (int v = 0; v < depth.rows; ++v) {
+    const float* d = depth.ptr<float>(v);
+    cv::Vec3f* p = xyz.ptr<cv::Vec3f>(v);
+    const float yf = (float(v) - cy) * ify;
+    for (int u = 0; u < depth.cols; ++u) {
+      const float z = d[u];
+      if (std::isfinite(z) && z > 0)
+        p[u] = cv::Vec3f((float(u) - cx) * ifx * z, yf * z, z);
+      else
+        p[u] = cv::Vec3f(nan, nan, nan);
+    }
+  }
+  return xyz;
+}
+
+cv::Mat blob_mask(const Blob& blob, cv::Size size) {
+  cv::Mat m = cv::Mat::zeros(size, CV_8UC1);
+  if (!blob.contour.empty()) {
+    std::vector<std::vector<cv::Point>> cs{blob.contour};
+    cv::drawContours(m, cs, 0, cv::Scalar(255), cv::FILLED);
+  } else {
+    cv::Rect r = blob.bbox & cv::Rect(0, 0, size.width, size.height);
+    if (r.area() > 0) m(r).setTo(255);
+  }
+  return m;
+}
+
+double median_depth(const cv::Mat& depth, double u, double v, int window_px) {
+  require_type(depth, CV_32FC1, "depth image");
+  const int cu = int(std::lround(u)), cv_ = int(std::lround(v));
+  std::vector<float> vals;
+  vals.reserve(std::size_t((2 * window_px + 1) * (2 * window_px + 1)));
+  for (int y = std::max(0, cv_ - window_px); y <= std::min(depth.rows - 1, cv_ + window_px); ++y)
+    for (int x = std::max(0, cu - window_px); x <= std::min(depth.cols - 1, cu + window_px); ++x) {
+      const float z = depth.at<float>(y, x);
+      if (std::isfinite(z) && z > 0) vals.push_back(z);
+    }
+  if (vals.empty()) return std::numeric_limits<double>::quiet_NaN();
+  auto mid = vals.begin() + std::ptrdiff_t(vals.size() / 2);
+  std::nth_element(vals.begin(), mid, vals.end());
+  if (vals.size() % 2 == 1) return *mid;
+  const float hi = *mid;
+  const float lo = *std::max_element(vals.begin(), mid);
+  return 0.5 * (double(lo) + double(hi));
+}
+
+}  // namespace gf::geometry
