@@ -1,0 +1,4 @@
+# Simulator tests: exact depth and ground truth, world-file errors, noise statistics, clocks, the
+# `graspflow sim` stream and the sim_source plugin. bench_sim measures frames per second.
+graspflow_test(test_sim_render SOURCES test_render.cpp LIBS graspflow_stages_sim)
+graspflow_test(test_sim_world SOURCES test_world.cpp LIBS graspflow_stages_sim)
