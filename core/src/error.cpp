@@ -54,7 +54,7 @@ static std::size_t edit_distance(const std::string& a, const std::string& b) {
 
 std::optional<std::string> closest(const std::string& word, const std::vector<std::string>& candidates) {
   std::optional<std::string> best;
-  std::size_t best_d = std::max<std::size_t>(2, word.size() / 3) + 1;
+  std::size_t best_d = std::max<std::size_t>(1, word.size() / 3) + 1;  // likely typos only
   for (const auto& c : candidates) {
     std::size_t d = edit_distance(word, c);
     bool prefix = !word.empty() && (c.rfind(word, 0) == 0 || word.rfind(c, 0) == 0);

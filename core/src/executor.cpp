@@ -1,6 +1,7 @@
 #include "graspflow/core/executor.hpp"
 
 #include <tbb/concurrent_queue.h>
+#include <tbb/info.h>
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
 
@@ -319,7 +320,8 @@ RunSummary Graph::stream(const StreamOptions& options, const std::function<void(
     throw std::invalid_argument("graph `" + g.spec.name + "` has no source node; give it one or run it embedded");
   RunSummary sum;
   auto t0 = std::chrono::steady_clock::now();
-  const int threads = std::max(1, options.threads);
+  // More threads than cores only adds contention (and oneTBB refuses the extra workers anyway).
+  const int threads = std::clamp(options.threads, 1, std::max(1, tbb::info::default_concurrency()));
   int tokens = options.max_in_flight > 0 ? options.max_in_flight
                                          : (g.spec.max_in_flight > 0 ? g.spec.max_in_flight : 2 * threads);
   NodeRt& source = g.nodes[std::size_t(g.source)];

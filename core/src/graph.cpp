@@ -480,8 +480,12 @@ void validate(const GraphSpec& spec, const Registry& registry, std::vector<Diagn
         std::sort(sorted.begin(), sorted.end());
         for (const auto& x : sorted) key += x + ",";
         if (reported.insert(key).second) {
-          // Report in data-flow order: upstream first.
+          // Report in data-flow order (upstream first), starting at the node that comes first in the file.
           std::reverse(cyc.begin(), cyc.end());
+          auto first = std::min_element(cyc.begin(), cyc.end(), [&](const std::string& a, const std::string& b) {
+            return std::find(ids.begin(), ids.end(), a) < std::find(ids.begin(), ids.end(), b);
+          });
+          std::rotate(cyc.begin(), first, cyc.end());
           std::string path;
           for (const auto& x : cyc) path += x + " -> ";
           path += cyc.front();

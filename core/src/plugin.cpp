@@ -102,11 +102,11 @@ const LoadedPlugin& PluginLoader::load(const std::string& name_or_path) {
   dlerror();
   void* sym = dlsym(handle, GF_PLUGIN_ENTRY_SYMBOL);
   if (!sym) {
-    const char* err = dlerror();
+    const char* e = dlerror();
+    const std::string err = e ? e : "symbol not found";  // copy before dlclose frees it
     dlclose(handle);
     throw PluginError("`" + file + "` is not a graspflow plugin: it does not export the entry point `" +
-                      GF_PLUGIN_ENTRY_SYMBOL + "` (define it with GF_PLUGIN(...)); dlsym: " +
-                      (err ? err : "symbol not found"));
+                      GF_PLUGIN_ENTRY_SYMBOL + "` (define it with GF_PLUGIN(...)); dlsym: " + err);
   }
   auto entry = reinterpret_cast<gf_plugin_entry_fn>(sym);
   const gf_plugin_info* info = entry();

@@ -108,7 +108,9 @@ TEST(Cli, InspectAndDot) {
   auto all = sh("inspect " + kPlug);
   EXPECT_EQ(all.code, 0) << all.out;
   EXPECT_TRUE(has(all.out, "counter_source")) << all.out;
-  EXPECT_TRUE(has(all.out, "warning:")) << "broken test plugins are reported loudly";
+  auto broken = sh("inspect " + kPlug + " --plugin-path " + GF_TEST_PLUGIN_DIR "/broken");
+  EXPECT_TRUE(has(broken.out, "warning: plugin `" GF_TEST_PLUGIN_DIR "/broken/libgraspflow_badabi.so` was built for plugin ABI version 99"))
+      << "broken plugins are reported loudly: " << broken.out;
   auto one = sh("inspect add " + kPlug, false);
   EXPECT_TRUE(has(one.out, "delay_us : int = 0 us  [0, 1000000]")) << one.out;
   auto j = sh("inspect add --json " + kPlug, false);

@@ -21,7 +21,7 @@ struct Exec : ::testing::Test {
 
   struct Out {
     int64_t ts;
-    std::vector<int64_t> values;  // -1 for an empty output
+    std::map<std::string, int64_t> values;  // -1 for an empty output
     bool operator==(const Out&) const = default;
   };
   std::vector<Out> stream(gf::Graph& g, int threads, gf::RunSummary* sum = nullptr, int max_in_flight = 0) {
@@ -31,7 +31,8 @@ struct Exec : ::testing::Test {
     o.max_in_flight = max_in_flight;
     auto s = g.stream(o, [&](const gf::Frame& f) {
       Out x{f.timestamp_ns, {}};
-      for (const auto& p : f.outputs) x.values.push_back(p.empty() ? -1 : p.get<int64_t>());
+      for (std::size_t i = 0; i < f.outputs.size(); ++i)
+        x.values[(*f.names)[i]] = f.outputs[i].empty() ? -1 : f.outputs[i].get<int64_t>();
       out.push_back(x);
     });
     if (sum) *sum = s;
@@ -102,10 +103,10 @@ TEST_F(Exec, ParallelStreamEqualsSerialOnAThousandFrames) {
   auto serial = stream(serial_g, 1);
   ASSERT_EQ(serial.size(), 1000u);
   // Spot-check the arithmetic: join = (i + 10) + (i + 1000); total = sum of joins.
-  EXPECT_EQ(serial[3].values[0], 3 + 10 + 3 + 1000);
+  EXPECT_EQ(serial[3].values["join"], 3 + 10 + 3 + 1000);
   int64_t total = 0;
   for (int64_t i = 0; i < 1000; ++i) total += 2 * i + 1010;
-  EXPECT_EQ(serial.back().values[1], total);
+  EXPECT_EQ(serial.back().values["total"], total);
   for (int threads : {2, 4}) {
     auto g = make(kBranches);
     gf::RunSummary sum;
@@ -127,7 +128,7 @@ TEST_F(Exec, NeverMoreFramesInFlightThanTheBound) {
     gf::RunSummary sum;
     auto out = stream(g, 4, &sum, bound);
     ASSERT_EQ(out.size(), 400u);
-    int64_t max_between = out.back().values[0];
+    int64_t max_between = out.back().values["max"];
     EXPECT_LE(max_between, bound);
     EXPECT_LE(sum.max_in_flight_seen, uint64_t(bound));
     if (bound > 1) {
@@ -154,7 +155,7 @@ TEST_F(Exec, StreamFaultPolicies) {
     int64_t total = 0;
     for (int64_t i = 0; i < 1000; ++i)
       if (i % 10) total += i;
-    EXPECT_EQ(out.back().values[0], total);
+    EXPECT_EQ(out.back().values["total"], total);
   }
 }
 
@@ -178,7 +179,7 @@ TEST_F(Exec, BufferingStagesAreFlushedAtTheEnd) {
     "outputs": {"v": "plus.sum"}})");
   auto out = stream(g, 1);
   ASSERT_EQ(out.size(), 10u);  // 9 during the stream, the last one from finish()
-  for (int64_t i = 0; i < 10; ++i) EXPECT_EQ(out[std::size_t(i)].values[0], 100 + i);
+  for (int64_t i = 0; i < 10; ++i) EXPECT_EQ(out[std::size_t(i)].values["v"], 100 + i);
   EXPECT_EQ(out.back().ts, 1'000'000'000 + 9 * 33'333'333);
 }
 

@@ -7,7 +7,8 @@
 #include "graspflow/core/graspflow.hpp"
 
 namespace {
-const std::string kDir = GF_TEST_PLUGIN_DIR;
+const std::string kGood = GF_TEST_PLUGIN_DIR;
+const std::string kDir = GF_TEST_PLUGIN_DIR "/broken";
 
 std::string error_of(gf::PluginLoader& l, const std::string& what) {
   try {
@@ -22,15 +23,15 @@ std::string error_of(gf::PluginLoader& l, const std::string& what) {
 TEST(PluginLoader, LoadsByShortNameAndRecordsStages) {
   gf::Registry r;
   gf::PluginLoader l(r);
-  l.add_search_path(kDir);
+  l.add_search_path(kGood);
   const auto& p = l.load("testing");
   EXPECT_EQ(p.name, "testing");
   EXPECT_EQ(p.version, "1.0.0");
-  EXPECT_EQ(p.file, kDir + "/libgraspflow_testing.so");
+  EXPECT_EQ(p.file, kGood + "/libgraspflow_testing.so");
   EXPECT_GE(p.stages.size(), 8u);
   ASSERT_NE(r.find("add"), nullptr);
   EXPECT_EQ(r.find("add")->plugin, "testing");
-  EXPECT_EQ(r.find("add")->plugin_file, kDir + "/libgraspflow_testing.so");
+  EXPECT_EQ(r.find("add")->plugin_file, kGood + "/libgraspflow_testing.so");
   EXPECT_EQ(&l.load("testing"), &p);  // second load is a no-op
 }
 
@@ -58,7 +59,7 @@ TEST(PluginLoader, SearchOrderPrefersPluginPathOverEnvironment) {
   auto path = l.search_path();
   unsetenv("GRASPFLOW_PLUGIN_PATH");
   ASSERT_GE(path.size(), 3u);
-  EXPECT_EQ(path[0], kDir);
+  EXPECT_EQ(path[0], kGood);
   EXPECT_EQ(path[1], "/somewhere/else");
 }
 
@@ -92,10 +93,11 @@ TEST(PluginLoader, DlopenFailureShowsDlerror) {
 TEST(PluginLoader, DuplicateStageNamesBothPlugins) {
   gf::Registry r;
   gf::PluginLoader l(r);
+  l.add_search_path(kGood);
   l.add_search_path(kDir);
   l.load("testing");
   std::string e = error_of(l, "dupe");
-  EXPECT_NE(e.find("stage `add` is registered twice: by plugin `testing` (" + kDir + "/libgraspflow_testing.so) and by plugin `dupe` (" +
+  EXPECT_NE(e.find("stage `add` is registered twice: by plugin `testing` (" + kGood + "/libgraspflow_testing.so) and by plugin `dupe` (" +
                    kDir + "/libgraspflow_dupe.so)"),
             std::string::npos)
       << e;
@@ -104,7 +106,7 @@ TEST(PluginLoader, DuplicateStageNamesBothPlugins) {
 TEST(PluginLoader, LoadByPathAndMissingPath) {
   gf::Registry r;
   gf::PluginLoader l(r);
-  EXPECT_EQ(l.load(kDir + "/libgraspflow_testing.so").name, "testing");
+  EXPECT_EQ(l.load(kGood + "/libgraspflow_testing.so").name, "testing");
   EXPECT_EQ(error_of(l, "/no/such/libgraspflow_x.so"), "plugin file `/no/such/libgraspflow_x.so` does not exist");
 }
 
@@ -112,7 +114,8 @@ TEST(PluginLoader, LoadAllReportsBrokenPluginsWithoutStopping) {
   gf::Registry r;
   gf::PluginLoader l(r);
   l.add_search_path(kDir);
-  auto errors = l.load_all();  // name order: badabi, dupe, noentry, testing, unresolved
+  l.add_search_path(kGood);
+  auto errors = l.load_all();  // folder order, then name order: badabi, dupe, noentry, unresolved, testing
   ASSERT_NE(r.find("add"), nullptr);
   EXPECT_EQ(r.find("add")->plugin, "dupe");        // dupe came first and took `add`
   EXPECT_EQ(r.find("counter_source"), nullptr);    // testing failed and was rolled back whole
