@@ -1,8 +1,10 @@
 // The `vision` plugin: hsv_threshold, blob_detect, circularity, contour_axis, verify.
 #include "graspflow/core/plugin.hpp"
+#include "graspflow/plugins/types.hpp"
 #include "nodes.hpp"
 
 static void register_vision(gf::Registry* r) {
+  gf::ensure_port_types_registered();  // keeps libgraspflow_types.so linked: the port types this plugin uses
   gf::vision::register_hsv_threshold(*r);
   gf::vision::register_blob_detect(*r);
   gf::vision::register_circularity(*r);

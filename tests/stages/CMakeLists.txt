@@ -1,2 +1,17 @@
-# Unit tests of the algorithms in stages/ (no runtime, no plugins): one executable per feature.
-graspflow_test(test_pose_estimator SOURCES test_pose_estimator.cpp LIBS graspflow_stages_grasp)
+# Unit and accuracy tests of stages/ (plain functions, no runtime), one executable per feature.
+
+# ---- vision (stages/vision, plugins/vision): owner "vision" ------------------------------------------------
+graspflow_test(test_hsv_threshold SOURCES test_hsv_threshold.cpp LIBS graspflow_stages_vision opencv_imgcodecs)
+# test_blob_detect also runs the example detection graphs (examples/graphs/*.json) through the vision plugin.
+graspflow_test(test_blob_detect SOURCES test_blob_detect.cpp
+               LIBS graspflow_stages_vision graspflow_core graspflow_types opencv_imgcodecs opencv_features2d)
+add_dependencies(test_blob_detect graspflow_vision)
+graspflow_test(test_circularity SOURCES test_circularity.cpp LIBS graspflow_stages_vision)
+graspflow_test(test_contour_axis SOURCES test_contour_axis.cpp LIBS graspflow_stages_vision)
+graspflow_test(test_verify SOURCES test_verify.cpp LIBS graspflow_stages_vision)
+# ---- end vision ----------------------------------------------------------------------------------------------
+
+# ---- geometry (stages/geometry, plugins/geometry): owner "geometry" ----------------------------------------
+# geometry_synth.hpp renders analytic depth scenes (floor, boxes, cylinders) for these tests.
+graspflow_test(test_cylinder_fit SOURCES test_cylinder_fit.cpp LIBS graspflow_stages_geometry ${PCL_LIBRARIES})
+# ---- end geometry --------------------------------------------------------------------------------------------
