@@ -15,3 +15,7 @@ graspflow_test(test_verify SOURCES test_verify.cpp LIBS graspflow_stages_vision)
 # geometry_synth.hpp renders analytic depth scenes (floor, boxes, cylinders) for these tests.
 graspflow_test(test_cylinder_fit SOURCES test_cylinder_fit.cpp LIBS graspflow_stages_geometry ${PCL_LIBRARIES})
 # ---- end geometry --------------------------------------------------------------------------------------------
+
+# ---- grasp (stages/grasp, plugins/grasp): owner "grasp" --------------------------------------------------
+graspflow_test(test_pose_estimator SOURCES test_pose_estimator.cpp LIBS graspflow_stages_grasp)
+# ---- end grasp -----------------------------------------------------------------------------------------------
