@@ -1,0 +1,11 @@
+# Graph-level tests: every shipped graph validates and runs; bad and hard input gives explicit refusals.
+# graspflow_test_scenes (simulated scenes, graph plumbing) is shared with tests/accuracy.
+if(NOT TARGET graspflow_stages_sim)
+  message(WARNING "tests/integration and tests/accuracy need stages/sim (graspflow_stages_sim): skipped")
+  return()
+endif()
+add_library(graspflow_test_scenes STATIC scenes.cpp)
+target_link_libraries(graspflow_test_scenes PUBLIC graspflow_core graspflow_types graspflow_stages_sim
+                                                   nlohmann_json::nlohmann_json)
+target_compile_definitions(graspflow_test_scenes PRIVATE GF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                         GF_BINARY_DIR="${PROJECT_BINARY_DIR}")
