@@ -285,3 +285,19 @@ TEST(SimRender, LambertShadingFollowsTheLight) {
   EXPECT_NEAR(px2[0], 100 * k, 0.6);
   EXPECT_NEAR(px2[2], 200 * k, 0.6);
 }
+
+TEST(SimRender, FramesTheCallerHoldsAreNeverOverwritten) {
+  sim::World w = sim::builtin_world("mission");
+  sim::Simulator s(w, 5);
+  Eigen::Isometry3d T = sim::CameraPath::hover(w).at(0);
+  sim::Frame held = s.render(T, 0);
+  cv::Mat copy = held.depth.clone(), ids = held.object_ids.clone(), rgb = held.rgb.clone();
+  for (int k = 1; k < 10; ++k) s.render(sim::camera_pose({0.3 * k, 0.2 * k, 1.0}, {0, 0, 10.0 * k}), k);
+  cv::Mat d = copy != held.depth;  // NaN != NaN: compare the NaN masks separately
+  cv::Mat nan_a = copy != copy, nan_b = held.depth != held.depth;
+  EXPECT_EQ(cv::countNonZero(d) - cv::countNonZero(nan_a), 0);
+  EXPECT_EQ(cv::countNonZero(nan_a != nan_b), 0);
+  EXPECT_EQ(cv::countNonZero(ids != held.object_ids), 0);
+  cv::Mat rgb_diff = rgb.reshape(1) != held.rgb.reshape(1);
+  EXPECT_EQ(cv::countNonZero(rgb_diff), 0);
+}

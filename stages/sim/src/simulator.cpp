@@ -40,6 +40,17 @@ class Rng {
     return r;
   }
   double uniform() { return double(next() >> 11) * 0x1.0p-53; }  // [0, 1)
+  // N(0, 1) from a 65536-entry table of normal quantiles: 16 random bits per sample, 4 per next().
+  float table_normal() {
+    if (bits_left_ == 0) {
+      bits_ = next();
+      bits_left_ = 4;
+    }
+    --bits_left_;
+    const float z = normal_table()[bits_ & 0xFFFF];
+    bits_ >>= 16;
+    return z;
+  }
   double normal() {
     if (has_spare_) {
       has_spare_ = false;
@@ -53,7 +64,45 @@ class Rng {
   }
 
  private:
+  // Quantiles (i + 0.5) / 65536 of N(0, 1) (Acklam's inverse CDF, 1e-9 relative), rescaled to unit variance.
+  static const std::vector<float>& normal_table() {
+    static const std::vector<float> table = [] {
+      const int n = 65536;
+      std::vector<double> q(n);
+      for (int i = 0; i < n; ++i) q[std::size_t(i)] = inverse_normal_cdf((i + 0.5) / n);
+      double var = 0;
+      for (double x : q) var += x * x;
+      const double k = 1.0 / std::sqrt(var / n);
+      std::vector<float> t(n);
+      for (int i = 0; i < n; ++i) t[std::size_t(i)] = float(q[std::size_t(i)] * k);
+      return t;
+    }();
+    return table;
+  }
+  static double inverse_normal_cdf(double p) {
+    static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02,  -2.759285104469687e+02,
+                               1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
+    static const double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
+                               6.680131188771972e+01, -1.328068155288572e+01};
+    static const double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
+                               -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
+    static const double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
+                               3.754408661907416e+00};
+    const double lo = 0.02425;
+    if (p < lo) {
+      double q = std::sqrt(-2 * std::log(p));
+      return (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
+             ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
+    }
+    if (p > 1 - lo) return -inverse_normal_cdf(1 - p);
+    double q = p - 0.5, r = q * q;
+    return (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
+           (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
+  }
+
   uint64_t s_[4];
+  uint64_t bits_ = 0;
+  int bits_left_ = 0;
   double spare_ = 0;
   bool has_spare_ = false;
 };
@@ -110,6 +159,36 @@ gf::Camera Simulator::camera() const {
   return cam;
 }
 
+// Fresh 640x480 buffers cost more page faults than the whole ray cast, so frames come from a small pool:
+// a slot is reused once nobody but the pool holds its images (every cv::Mat header released).
+void Simulator::acquire_buffers(Frame& f) {
+  const int W = world_.camera.width, H = world_.camera.height;
+  auto free_slot = [](const std::array<cv::Mat, 3>& s) {
+    for (const auto& m : s)
+      if (!m.u || m.u->refcount != 1) return false;
+    return true;
+  };
+  std::array<cv::Mat, 3>* slot = nullptr;
+  for (auto& s : pool_)
+    if (free_slot(s)) {
+      slot = &s;
+      break;
+    }
+  if (!slot && pool_.size() < kPoolSize) {
+    pool_.push_back({cv::Mat(H, W, CV_8UC3), cv::Mat(H, W, CV_32FC1), cv::Mat(H, W, CV_32SC1)});
+    slot = &pool_.back();
+  }
+  if (slot) {
+    f.rgb = (*slot)[0];
+    f.depth = (*slot)[1];
+    f.object_ids = (*slot)[2];
+  } else {
+    f.rgb.create(H, W, CV_8UC3);
+    f.depth.create(H, W, CV_32FC1);
+    f.object_ids.create(H, W, CV_32SC1);
+  }
+}
+
 Frame Simulator::render(const Eigen::Isometry3d& T, int64_t t_ns) {
   const auto& cam = world_.camera;
   Frame f = draw(T, t_ns, cam.depth_noise == DepthNoise::Kinect);
@@ -133,9 +212,7 @@ Frame Simulator::render_exact(const Eigen::Isometry3d& T, int64_t t_ns) {
 Frame Simulator::draw(const Eigen::Isometry3d& T, int64_t t_ns, bool need_cos) {
   const int W = world_.camera.width, H = world_.camera.height;
   Frame f;
-  f.rgb.create(H, W, CV_8UC3);
-  f.depth.create(H, W, CV_32FC1);
-  f.object_ids.create(H, W, CV_32SC1);
+  acquire_buffers(f);
   f.rgb_ts_ns = t_ns;
   f.T_world_camera = T;
 
@@ -399,7 +476,7 @@ void Simulator::add_noise(Frame& f, int64_t t_ns) {
           z[u] = nan;
           continue;
         }
-        double zn = zt + kinect_.sigma_m(zt) * rng.normal();
+        double zn = zt + kinect_.sigma_m(zt) * double(rng.table_normal());
         if (cam.depth_quantization) zn = kinect_.quantize(zn);
         z[u] = zn > 0 ? float(zn) : nan;
       }
@@ -410,7 +487,7 @@ void Simulator::add_noise(Frame& f, int64_t t_ns) {
     for (int v = 0; v < H; ++v) {
       uint8_t* c = f.rgb.ptr<uint8_t>(v);
       for (int k = 0; k < 3 * W; ++k)
-        c[k] = uint8_t(std::clamp(std::lround(c[k] + cam.rgb_noise * rng.normal()), 0l, 255l));
+        c[k] = uint8_t(std::clamp(std::lround(c[k] + cam.rgb_noise * double(rng.table_normal())), 0l, 255l));
     }
   }
 }

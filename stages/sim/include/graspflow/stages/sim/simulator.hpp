@@ -23,11 +23,14 @@
 // jitter. Both images are rendered from the one pose given.
 //
 // Speed: per-pixel ray directions are precomputed, each primitive is only tested inside the image
-// rectangle its bounding box projects to, nothing is allocated per pixel. Not thread-safe: one Simulator
-// per thread (rendering is const in effect, but scratch buffers are members).
+// rectangle its bounding box projects to, nothing is allocated per pixel, and the image buffers of frames
+// the caller has released are reused (a frame's images are the caller's until every copy of their
+// cv::Mat headers is gone; clone() what you want to keep AND modify). Not thread-safe: one Simulator per
+// thread (scratch buffers are members).
 #pragma once
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -78,13 +81,17 @@ class Simulator {
   struct Prim;
   Frame draw(const Eigen::Isometry3d& T_world_camera, int64_t t_ns, bool noisy);
   void add_noise(Frame& f, int64_t t_ns);
+  void acquire_buffers(Frame& f);
+
+  static constexpr std::size_t kPoolSize = 4;
 
   World world_;
   uint64_t seed_;
   KinectModel kinect_;
-  std::vector<double> dx_, dy_;  // ray direction per column / row
-  std::vector<float> cos_;       // |cos| of the incidence angle per pixel (scratch)
-  std::vector<uint8_t> border_;  // scratch for the border test
+  std::vector<double> dx_, dy_;               // ray direction per column / row
+  std::vector<float> cos_;                    // |cos| of the incidence angle per pixel (scratch)
+  std::vector<uint8_t> border_;               // scratch for the border test
+  std::vector<std::array<cv::Mat, 3>> pool_;  // rgb, depth, ids buffers, reused once released
 };
 
 // Pixel coordinates of a world point, or nullopt when it lies behind the camera.
