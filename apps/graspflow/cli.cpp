@@ -23,6 +23,7 @@ void PluginOptions::add_to(CLI::App& app) {
                  "install plugin folders (repeatable)")
       ->type_name("DIR")
       ->expected(1)
+      ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
 }
 

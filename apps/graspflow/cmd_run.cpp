@@ -40,7 +40,7 @@ Registrar reg(
       app.add_option("--source", o->source, "Source stage to read --stream with (default: chosen from what PATH holds)");
       app.add_option("--out", o->out,
                      "Folder for outputs.jsonl, summary.json and sink files (default: JSON Lines on stdout)");
-      app.add_option("--set", o->sets, "Override a param: node.param=VALUE (VALUE is JSON; the source node is `source`)")->expected(1)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+      app.add_option("--set", o->sets, "Override a param: node.param=VALUE (VALUE is JSON; the source node is `source`)")->expected(1)->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
       app.add_option("--threads", o->threads, "Worker threads for the streaming pipeline")->check(CLI::Range(1, 256));
       app.add_flag("--profile", o->profile, "Print the per-node latency table after the run");
       app.add_option("--trace", o->trace, "Write a Chrome trace-event JSON file (open it in ui.perfetto.dev)");

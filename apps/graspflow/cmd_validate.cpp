@@ -15,7 +15,7 @@ Registrar reg("validate", "Check graph files completely: every error at once, wi
                 };
                 auto o = std::make_shared<Opts>();
                 app.add_option("graphs", o->graphs, "Graph files")->required()->type_name("GRAPH");
-                app.add_option("--set", o->sets, "Override a param before validating: node.param=VALUE (JSON)")->expected(1)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+                app.add_option("--set", o->sets, "Override a param before validating: node.param=VALUE (JSON)")->expected(1)->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
                 app.add_flag("--json", o->json, "Print {file: [errors]} as JSON");
                 o->plugins.add_to(app);
                 return [o] {

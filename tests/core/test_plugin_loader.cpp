@@ -54,7 +54,7 @@ TEST(PluginLoader, NotFoundListsTheFoldersSearched) {
 TEST(PluginLoader, SearchOrderPrefersPluginPathOverEnvironment) {
   gf::Registry r;
   gf::PluginLoader l(r);
-  l.add_search_path(kDir);
+  l.add_search_path(kGood);
   setenv("GRASPFLOW_PLUGIN_PATH", "/somewhere/else", 1);
   auto path = l.search_path();
   unsetenv("GRASPFLOW_PLUGIN_PATH");
@@ -93,9 +93,8 @@ TEST(PluginLoader, DlopenFailureShowsDlerror) {
 TEST(PluginLoader, DuplicateStageNamesBothPlugins) {
   gf::Registry r;
   gf::PluginLoader l(r);
-  l.add_search_path(kGood);
   l.add_search_path(kDir);
-  l.load("testing");
+  l.load(kGood + "/libgraspflow_testing.so");
   std::string e = error_of(l, "dupe");
   EXPECT_NE(e.find("stage `add` is registered twice: by plugin `testing` (" + kGood + "/libgraspflow_testing.so) and by plugin `dupe` (" +
                    kDir + "/libgraspflow_dupe.so)"),
