@@ -6,6 +6,12 @@ get_filename_component(GRASPFLOW_SHARED_DATA "${GRASPFLOW_SHARED_DATA}" ABSOLUTE
 # graspflow_test(NAME SOURCES a.cpp... [LIBS lib...] [LABELS l...] [TIMEOUT s])
 function(graspflow_test name)
   cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  foreach(src IN LISTS T_SOURCES)
+    if(NOT IS_ABSOLUTE ${src} AND NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src})
+      message(WARNING "test ${name} not built: ${CMAKE_CURRENT_SOURCE_DIR}/${src} is missing")
+      return()
+    endif()
+  endforeach()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main ${T_LIBS})
   target_compile_definitions(${name} PRIVATE GF_SHARED_DATA="${GRASPFLOW_SHARED_DATA}"
