@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <random>
 
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -156,6 +157,58 @@ TEST(BlobDetect, LargestFirstMaxBlobsAndBorder) {
   b = blob_detect(m, BlobConfig{150, 15, 2});
   ASSERT_EQ(b.items.size(), 2u);
   EXPECT_EQ(b.items[1].area_px, 900);
+}
+
+// blob_detect finds components from their borders (cv::findContours) rather than by labelling every pixel;
+// without merging, its blobs must be exactly cv::connectedComponentsWithStats's components (8-connected):
+// same pixel counts, boxes and centroids, on masks with holes, islands in holes, thin lines, single pixels
+// and pixels on the image border.
+TEST(BlobDetect, ComponentsAreExactlyConnectedComponentsWithStats) {
+  std::mt19937 rng(3);
+  std::uniform_int_distribution<int> x(-20, 660), y(-20, 500), r(1, 40), kind(0, 5);
+  for (int k = 0; k < 40; ++k) {
+    cv::Mat m = blank();
+    for (int i = 0; i < 25; ++i) {
+      const cv::Point c(x(rng), y(rng));
+      switch (kind(rng)) {
+        case 0:
+          cv::circle(m, c, r(rng), 255, cv::FILLED);
+          break;
+        case 1:
+          cv::circle(m, c, r(rng) + 3, 255, 2);
+          break;  // a ring: a hole
+        case 2:
+          cv::line(m, c, c + cv::Point(r(rng), r(rng) - 20), 255, 1);
+          break;
+        case 3:
+          m.at<uint8_t>(std::clamp(c.y, 0, 479), std::clamp(c.x, 0, 639)) = 255;
+          break;
+        case 4:
+          cv::rectangle(m, cv::Rect(c, cv::Size(r(rng), r(rng))), 0, cv::FILLED);
+          break;  // cut holes
+        default:
+          cv::ellipse(m, c, cv::Size(r(rng), r(rng)), 30.0 * i, 0, 360, 255, cv::FILLED);
+      }
+    }
+    cv::Mat labels, stats, centroids;
+    const int n = cv::connectedComponentsWithStats(m, labels, stats, centroids, 8, CV_32S);
+    const gf::Blobs b = blob_detect(m, BlobConfig{1, 0, 100000});
+    ASSERT_EQ(int(b.items.size()), n - 1) << "mask " << k;
+    std::vector<bool> used(n, false);
+    for (const gf::Blob& blob : b.items) {
+      bool found = false;
+      for (int i = 1; i < n && !found; ++i) {
+        const cv::Rect box(stats.at<int>(i, 0), stats.at<int>(i, 1), stats.at<int>(i, 2),
+                           stats.at<int>(i, 3));
+        if (used[i] || box != blob.bbox || stats.at<int>(i, cv::CC_STAT_AREA) != int(blob.area_px)) continue;
+        EXPECT_NEAR(blob.center.x, centroids.at<double>(i, 0), 1e-6);
+        EXPECT_NEAR(blob.center.y, centroids.at<double>(i, 1), 1e-6);
+        used[i] = found = true;
+      }
+      EXPECT_TRUE(found) << "mask " << k << ": no component with box " << blob.bbox << " and " << blob.area_px
+                         << " px";
+    }
+  }
 }
 
 TEST(BlobDetect, RejectsBadMaskWithAMessage) {

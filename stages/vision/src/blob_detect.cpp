@@ -15,7 +15,11 @@ namespace gf::vision {
 
 namespace {
 
+// One 8-connected component, from its outer border and the borders of its holes (cv::findContours,
+// RETR_CCOMP). Every pixel of the component with a 4-neighbour outside it lies on one of these borders.
 struct Component {
+  int outer = 0;           // index of the outer contour
+  std::vector<int> holes;  // indices of its hole contours
   cv::Rect box;
   int area = 0;
   cv::Point2d centroid;
@@ -38,39 +42,44 @@ double box_gap(const cv::Rect& a, const cv::Rect& b) {
   return std::hypot(gx, gy);
 }
 
-// Pixels of each label with a 4-neighbour of another label or outside the image: the nearest pixel of a
-// region to anything outside it is always one of these.
-std::vector<std::vector<cv::Point>> boundary_pixels(const cv::Mat& labels, int n,
-                                                    const std::vector<char>& want) {
-  std::vector<std::vector<cv::Point>> out(n);
-  const int rows = labels.rows, cols = labels.cols;
-  for (int y = 0; y < rows; ++y) {
-    const int* row = labels.ptr<int>(y);
-    const int* up = y > 0 ? labels.ptr<int>(y - 1) : nullptr;
-    const int* down = y + 1 < rows ? labels.ptr<int>(y + 1) : nullptr;
-    for (int x = 0; x < cols; ++x) {
-      const int l = row[x];
-      if (l == 0 || !want[l]) continue;
-      const bool edge = x == 0 || x + 1 == cols || !up || !down || row[x - 1] != l || row[x + 1] != l ||
-                        up[x] != l || down[x] != l;
-      if (edge) out[l].emplace_back(x, y);
-    }
+// The component's own pixels inside `roi` (255), drawn into `out` (CV_8UC1 of roi's size, not cleared):
+// its outer border filled, its holes cut out, and the result ANDed with the mask.
+void paint_component(const cv::Mat& mask, const std::vector<std::vector<cv::Point>>& contours,
+                     const Component& c, cv::Rect roi, cv::Mat& out) {
+  cv::Mat fill(roi.size(), CV_8UC1, cv::Scalar(0));
+  cv::drawContours(fill, contours, c.outer, cv::Scalar(255), cv::FILLED, cv::LINE_8, cv::noArray(), 0,
+                   -roi.tl());
+  for (int h : c.holes) {  // a hole's interior is background or another component; its border is ours
+    cv::drawContours(fill, contours, h, cv::Scalar(0), cv::FILLED, cv::LINE_8, cv::noArray(), 0, -roi.tl());
+    cv::drawContours(fill, contours, h, cv::Scalar(255), 1, cv::LINE_8, cv::noArray(), 0, -roi.tl());
   }
-  return out;
+  const cv::Mat m = mask(roi);
+  for (int y = 0; y < roi.height; ++y) {
+    const uint8_t* f = fill.ptr<uint8_t>(y);
+    const uint8_t* s = m.ptr<uint8_t>(y);
+    uint8_t* o = out.ptr<uint8_t>(y);
+    for (int x = 0; x < roi.width; ++x)
+      if (f[x] && s[x]) o[x] = 255;
+  }
 }
 
-// Smallest pixel-centre distance between two boundary sets, only looking at points that can be within
-// `limit` of the other box. Returns +inf when no pair is within the limit.
-double nearest_pair(const std::vector<cv::Point>& pa, const cv::Rect& ba, const std::vector<cv::Point>& pb,
-                    const cv::Rect& bb, double limit, cv::Point& qa, cv::Point& qb) {
+// Smallest pixel-centre distance between two components' border points, only looking at points that can be
+// within `limit` of the other box. Returns +inf when no pair is within the limit.
+double nearest_pair(const std::vector<std::vector<cv::Point>>& contours, const Component& a,
+                    const Component& b, double limit, cv::Point& qa, cv::Point& qb) {
   const int grow = int(std::ceil(limit));
-  const cv::Rect near_b(bb.x - grow, bb.y - grow, bb.width + 2 * grow, bb.height + 2 * grow);
-  const cv::Rect near_a(ba.x - grow, ba.y - grow, ba.width + 2 * grow, ba.height + 2 * grow);
-  std::vector<cv::Point> sa, sb;
-  for (const auto& p : pa)
-    if (near_b.contains(p)) sa.push_back(p);
-  for (const auto& p : pb)
-    if (near_a.contains(p)) sb.push_back(p);
+  auto near_points = [&](const Component& c, const cv::Rect& other) {
+    const cv::Rect zone(other.x - grow, other.y - grow, other.width + 2 * grow, other.height + 2 * grow);
+    std::vector<cv::Point> out;
+    auto take = [&](int i) {
+      for (const auto& p : contours[i])
+        if (zone.contains(p)) out.push_back(p);
+    };
+    take(c.outer);
+    for (int h : c.holes) take(h);
+    return out;
+  };
+  const auto sa = near_points(a, b.box), sb = near_points(b, a.box);
   double best = limit * limit + 1e-9;
   bool found = false;
   for (const auto& p : sa)
@@ -91,18 +100,32 @@ Blobs blob_detect(const cv::Mat& mask, const BlobConfig& config) {
   Blobs result;
   result.image_size = mask.size();
 
-  cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
-  if (n <= 1) {
+  // Components from their borders: cv::findContours skips background runs, so it costs a fraction of a
+  // full labelling pass (cv::connectedComponentsWithStats) on the sparse masks of a colour threshold.
+  std::vector<std::vector<cv::Point>> contours;
+  std::vector<cv::Vec4i> tree;
+  cv::findContours(mask, contours, tree, cv::RETR_CCOMP, cv::CHAIN_APPROX_NONE);
+  std::vector<Component> comp;
+  std::vector<int> comp_of(contours.size(), -1);
+  for (int i = 0; i < int(contours.size()); ++i)
+    if (tree[i][3] < 0) {
+      comp_of[i] = int(comp.size());
+      comp.push_back({i, {}, cv::boundingRect(contours[i]), 0, {}});
+    }
+  for (int i = 0; i < int(contours.size()); ++i)
+    if (tree[i][3] >= 0) comp[comp_of[tree[i][3]]].holes.push_back(i);
+  const int n = int(comp.size());
+  if (n == 0) {
     result.reason = "empty mask";
     return result;
   }
-  std::vector<Component> comp(n);
-  for (int i = 1; i < n; ++i) {
-    comp[i].box = {stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
-                   stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT)};
-    comp[i].area = stats.at<int>(i, cv::CC_STAT_AREA);
-    comp[i].centroid = {centroids.at<double>(i, 0), centroids.at<double>(i, 1)};
+  // Exact pixel count and centroid of each component.
+  for (Component& c : comp) {
+    cv::Mat own(c.box.size(), CV_8UC1, cv::Scalar(0));
+    paint_component(mask, contours, c, c.box, own);
+    const cv::Moments m = cv::moments(own, true);
+    c.area = int(std::lround(m.m00));
+    c.centroid = {c.box.x + m.m10 / m.m00, c.box.y + m.m01 / m.m00};
   }
 
   // Merge: candidate pairs by box gap (sweep over x), then the exact nearest-pixel distance.
@@ -110,26 +133,21 @@ Blobs blob_detect(const cv::Mat& mask, const BlobConfig& config) {
   std::iota(parent.begin(), parent.end(), 0);
   std::vector<Link> links;
   const double d = config.merge_distance_px;
-  if (d > 0 && n > 2) {
-    std::vector<int> order(n - 1);
-    std::iota(order.begin(), order.end(), 1);
+  if (d > 0 && n > 1) {
+    std::vector<int> order(n);
+    std::iota(order.begin(), order.end(), 0);
     std::sort(order.begin(), order.end(), [&](int a, int b) { return comp[a].box.x < comp[b].box.x; });
-    std::vector<std::pair<int, int>> candidates;
     for (std::size_t i = 0; i < order.size(); ++i) {
-      const cv::Rect& a = comp[order[i]].box;
-      for (std::size_t j = i + 1; j < order.size() && comp[order[j]].box.x <= a.x + a.width - 1 + d; ++j)
-        if (box_gap(a, comp[order[j]].box) <= d) candidates.emplace_back(order[i], order[j]);
-    }
-    if (!candidates.empty()) {
-      std::vector<char> want(n, 0);
-      for (auto [a, b] : candidates) want[a] = want[b] = 1;
-      const auto edge = boundary_pixels(labels, n, want);
-      for (auto [a, b] : candidates) {
+      const cv::Rect& box = comp[order[i]].box;
+      for (std::size_t j = i + 1; j < order.size() && comp[order[j]].box.x <= box.x + box.width - 1 + d;
+           ++j) {
+        const int a = order[i], b = order[j];
+        if (box_gap(box, comp[b].box) > d) continue;
         Link link{a, b, {}, {}};
-        if (nearest_pair(edge[a], comp[a].box, edge[b], comp[b].box, d, link.pa, link.pb) <= d) {
+        if (nearest_pair(contours, comp[a], comp[b], d, link.pa, link.pb) <= d) {
           links.push_back(link);
           const int ra = find_root(parent, a), rb = find_root(parent, b);
-          if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);  // the root is the first label
+          if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
         }
       }
     }
@@ -137,18 +155,18 @@ Blobs blob_detect(const cv::Mat& mask, const BlobConfig& config) {
 
   // Groups: pixel count, weighted centroid, box union, parts.
   struct Group {
-    int root = 0, area = 0, parts = 0;
+    int first = 0, area = 0, parts = 0;
     cv::Point2d sum;
     cv::Rect box;
   };
   std::vector<int> group_of(n, -1);
   std::vector<Group> groups;
   int largest = 0;
-  for (int i = 1; i < n; ++i) {
+  for (int i = 0; i < n; ++i) {
     const int r = find_root(parent, i);
     if (group_of[r] < 0) {
       group_of[r] = int(groups.size());
-      groups.push_back({r, 0, 0, {0, 0}, comp[i].box});
+      groups.push_back({i, 0, 0, {0, 0}, comp[i].box});
     }
     Group& g = groups[group_of[r]];
     g.area += comp[i].area;
@@ -158,10 +176,19 @@ Blobs blob_detect(const cv::Mat& mask, const BlobConfig& config) {
     group_of[i] = group_of[r];
     largest = std::max(largest, g.area);
   }
+  // Raster order of the groups' first pixels, for ties and for `label`.
+  auto raster = [&](const Group& g) {
+    const cv::Point p =
+        contours[comp[g.first].outer][0];  // findContours starts at the topmost-leftmost pixel
+    return std::make_pair(p.y, p.x);
+  };
   std::vector<int> keep;
   for (int g = 0; g < int(groups.size()); ++g)
     if (groups[g].area >= config.min_area_px) keep.push_back(g);
-  std::stable_sort(keep.begin(), keep.end(), [&](int a, int b) { return groups[a].area > groups[b].area; });
+  std::sort(keep.begin(), keep.end(), [&](int a, int b) {
+    if (groups[a].area != groups[b].area) return groups[a].area > groups[b].area;
+    return raster(groups[a]) < raster(groups[b]);
+  });
   if (int(keep.size()) > config.max_blobs) keep.resize(std::max(0, config.max_blobs));
   if (keep.empty()) {
     result.reason = "no blob >= " + std::to_string(config.min_area_px) + " px (largest " +
@@ -169,30 +196,30 @@ Blobs blob_detect(const cv::Mat& mask, const BlobConfig& config) {
     return result;
   }
 
-  const cv::Rect image(0, 0, mask.cols, mask.rows);
   for (int g : keep) {
     const Group& grp = groups[g];
     Blob b;
     b.center = grp.sum / double(grp.area);
     b.area_px = grp.area;
     b.bbox = grp.box;
-    b.label = grp.root;
+    b.label = grp.first + 1;
     b.parts = grp.parts;
     b.touches_border = grp.box.x == 0 || grp.box.y == 0 || grp.box.x + grp.box.width == mask.cols ||
                        grp.box.y + grp.box.height == mask.rows;
-    // The group's pixels (plus bridges) in a ROI with a one-pixel frame, for one outer contour.
-    const cv::Rect roi = (grp.box + cv::Size(2, 2) - cv::Point(1, 1)) & image;
-    cv::Mat region(roi.size(), CV_8UC1, cv::Scalar(0));
-    for (int y = 0; y < roi.height; ++y) {
-      const int* l = labels.ptr<int>(roi.y + y) + roi.x;
-      uint8_t* o = region.ptr<uint8_t>(y);
-      for (int x = 0; x < roi.width; ++x) o[x] = (l[x] != 0 && group_of[l[x]] == g) ? 255 : 0;
-    }
-    if (grp.parts > 1)
+    if (grp.parts == 1) {
+      b.contour = contours[comp[grp.first].outer];
+    } else {  // the parts joined by their bridges, traced again as one region
+      cv::Mat region(grp.box.size(), CV_8UC1, cv::Scalar(0));
+      for (int i = 0; i < n; ++i)
+        if (group_of[i] == g) {
+          cv::Mat part = region(comp[i].box - grp.box.tl());
+          paint_component(mask, contours, comp[i], comp[i].box, part);
+        }
       for (const Link& k : links)
         if (group_of[k.a] == g)
-          cv::line(region, k.pa - roi.tl(), k.pb - roi.tl(), cv::Scalar(255), 1, cv::LINE_8);
-    b.contour = outer_contour(region, roi.tl());
+          cv::line(region, k.pa - grp.box.tl(), k.pb - grp.box.tl(), cv::Scalar(255), 1, cv::LINE_8);
+      b.contour = outer_contour(region, grp.box.tl());
+    }
     b.perimeter_px = cv::arcLength(b.contour, true);
     result.items.push_back(std::move(b));
   }

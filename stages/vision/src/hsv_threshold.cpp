@@ -1,5 +1,7 @@
 #include "graspflow/stages/vision/hsv_threshold.hpp"
 
+#include <bit>
+#include <cstring>
 #include <map>
 #include <mutex>
 #include <stdexcept>
@@ -9,6 +11,8 @@
 #include <opencv2/imgproc.hpp>
 
 namespace gf::vision {
+
+static_assert(std::endian::native == std::endian::little, "apply() reads pixels as little-endian words");
 
 namespace {
 
@@ -30,18 +34,20 @@ bool in_box(const uint8_t* hsv, const HsvConfig& c) {
          v <= c.value.second;
 }
 
+using Bits = std::vector<uint64_t>;
+
 // The table for one box: OpenCV's own conversion of every colour, so the decision is exactly OpenCV's.
-std::shared_ptr<const std::vector<uint64_t>> build_table(const HsvConfig& c) {
-  auto bits = std::make_shared<std::vector<uint64_t>>(std::size_t(1) << 18, 0);
-  cv::Mat plane(256, 256, CV_8UC3), hsv;
-  for (int r = 0; r < 256; ++r) {
+std::shared_ptr<const Bits> build_table(const HsvConfig& c) {
+  auto bits = std::make_shared<Bits>(std::size_t(1) << 18, 0);
+  cv::Mat plane(256, 256, CV_8UC3), hsv;  // one blue value: row g, column r
+  for (int b = 0; b < 256; ++b) {
     for (int g = 0; g < 256; ++g) {
       uint8_t* p = plane.ptr<uint8_t>(g);
-      for (int b = 0; b < 256; ++b, p += 3) p[0] = uint8_t(r), p[1] = uint8_t(g), p[2] = uint8_t(b);
+      for (int r = 0; r < 256; ++r, p += 3) p[0] = uint8_t(r), p[1] = uint8_t(g), p[2] = uint8_t(b);
     }
     cv::cvtColor(plane, hsv, cv::COLOR_RGB2HSV);
-    const uint8_t* h = hsv.ptr<uint8_t>(0);  // continuous: index g * 256 + b
-    uint64_t* word = bits->data() + (std::size_t(r) << 10);
+    const uint8_t* h = hsv.ptr<uint8_t>(0);  // continuous: index g * 256 + r
+    uint64_t* word = bits->data() + (std::size_t(b) << 10);
     for (int i = 0; i < 65536; ++i, h += 3)
       if (in_box(h, c)) word[i >> 6] |= uint64_t(1) << (i & 63);
   }
@@ -49,9 +55,9 @@ std::shared_ptr<const std::vector<uint64_t>> build_table(const HsvConfig& c) {
 }
 
 // Tables are shared between nodes with the same box (graphs often repeat one colour).
-std::shared_ptr<const std::vector<uint64_t>> table_for(const HsvConfig& c) {
+std::shared_ptr<const Bits> table_for(const HsvConfig& c) {
   static std::mutex mutex;
-  static std::map<std::tuple<int, int, int, int, int, int>, std::weak_ptr<const std::vector<uint64_t>>> cache;
+  static std::map<std::tuple<int, int, int, int, int, int>, std::weak_ptr<const Bits>> cache;
   const auto key = std::make_tuple(c.hue.first, c.hue.second, c.saturation.first, c.saturation.second,
                                    c.value.first, c.value.second);
   std::lock_guard<std::mutex> lock(mutex);
@@ -81,15 +87,21 @@ void HsvThreshold::apply(const cv::Mat& rgb, cv::Mat& mask) const {
   check_image(rgb);
   mask.create(rgb.size(), CV_8UC1);
   const uint64_t* bits = bits_->data();
+  auto put = [bits](uint32_t i) {
+    return uint8_t(0u - uint8_t((bits[i >> 6] >> (i & 63)) & 1u));
+  };  // 0 or 255
   int rows = rgb.rows, cols = rgb.cols;
   if (rgb.isContinuous() && mask.isContinuous()) cols *= rows, rows = 1;
   for (int y = 0; y < rows; ++y) {
     const uint8_t* s = rgb.ptr<uint8_t>(y);
     uint8_t* d = mask.ptr<uint8_t>(y);
-    for (int x = 0; x < cols; ++x, s += 3) {
-      const uint32_t i = (uint32_t(s[0]) << 16) | (uint32_t(s[1]) << 8) | s[2];
-      d[x] = uint8_t(0u - uint8_t((bits[i >> 6] >> (i & 63)) & 1u));  // 0 or 255
+    for (int x = 0; x + 1 < cols; ++x, s += 3) {
+      uint32_t w;
+      std::memcpy(&w, s, 4);  // r | g << 8 | b << 16 | (next pixel's r) << 24 on little-endian machines
+      d[x] = put(w & 0xFFFFFFu);
     }
+    d[cols - 1] =
+        put((uint32_t(s[2]) << 16) | (uint32_t(s[1]) << 8) | s[0]);  // the 4-byte load would overrun
   }
 }
 

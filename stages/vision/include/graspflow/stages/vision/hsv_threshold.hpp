@@ -4,8 +4,12 @@
 //   cv::cvtColor(rgb, hsv, cv::COLOR_RGB2HSV); cv::inRange(hsv, {h0, s0, v0}, {h1, s1, v1}, mask);
 // and, when the hue range wraps around 180 (h0 > h1, e.g. [170, 10] for red), the OR of the two ranges
 // [h0, 179] and [0, h1]. It is computed without any HSV image: the constructor runs cv::cvtColor once over
-// all 2^24 RGB colours and stores the decision in a 2 MiB bit table (exact by construction, about 40 ms);
-// apply() is then one table look-up per pixel (about 0.3 ms for 640x480 on one core).
+// all 2^24 RGB colours (exact by construction; about 0.1 s, shared between nodes with the same box) and keeps
+// the decision in a 2 MiB bit table indexed b << 16 | g << 8 | r, which is the low 24 bits of a 32-bit
+// little-endian load at the pixel. apply() is then one load, one mask and one bit test per pixel
+// (about 0.2 ms for 640x480 on one core, 3x faster than cvtColor + inRange: tests/bench/vision/bench_blobs).
+// A two-level table (8x8x8 blocks, 64 KiB) was measured too: fewer cache misses but more instructions per
+// pixel, and 40 % slower on these frames.
 //
 //   gf::vision::HsvThreshold red({.hue = {170, 10}, .saturation = {120, 255}, .value = {70, 255}});
 //   cv::Mat mask = red.apply(rgb);  // CV_8UC1, 255 inside the box
@@ -37,15 +41,16 @@ class HsvThreshold {
   cv::Mat apply(const cv::Mat& rgb) const;
   void apply(const cv::Mat& rgb, cv::Mat& mask) const;
 
+  // The decision for one colour.
   bool selects(uint8_t r, uint8_t g, uint8_t b) const {
-    const uint32_t i = (uint32_t(r) << 16) | (uint32_t(g) << 8) | b;
+    const uint32_t i = (uint32_t(b) << 16) | (uint32_t(g) << 8) | r;
     return ((*bits_)[i >> 6] >> (i & 63)) & 1u;
   }
   const HsvConfig& config() const { return config_; }
 
  private:
   HsvConfig config_;
-  std::shared_ptr<const std::vector<uint64_t>> bits_;  // 2^24 bits, index r<<16 | g<<8 | b
+  std::shared_ptr<const std::vector<uint64_t>> bits_;  // 2^24 bits, index b << 16 | g << 8 | r
 };
 
 // One-shot form (builds the table each call: use HsvThreshold for a stream).
