@@ -25,6 +25,7 @@ class CylinderRansacNode final : public Stage {
                    "inlier: normal within this of the radial direction");
     c.param_double_range("radius_range_m", 0.02, 0.10, 0.0005, 10, "m", "expected radius window");
     c.param_double("min_inlier_ratio", 0.5, 0, 1, "", "inlier share below this: not a cylinder");
+    c.param_double("min_arc_deg", 60, 0, 360, "deg", "inlier normals must cover this arc around the axis");
     c.param_int("min_points", 30, 2, 10'000'000, "", "fewer points: no fit");
     c.param_double_vec(
         "axis_perpendicular_to", {0, 0, 0}, 3, "",
@@ -41,6 +42,7 @@ class CylinderRansacNode final : public Stage {
     cfg_.normal_angle_deg = p.get_double("normal_angle_deg");
     cfg_.radius_range_m = p.get_double_range("radius_range_m");
     cfg_.min_inlier_ratio = p.get_double("min_inlier_ratio");
+    cfg_.min_arc_deg = p.get_double("min_arc_deg");
     cfg_.min_points = int(p.get_int("min_points"));
     cfg_.axis_perpendicular_to = geometry_plugin::vec3(p, "axis_perpendicular_to");
     cfg_.seed = std::uint64_t(p.get_int("seed"));

@@ -258,6 +258,18 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
     out.center = best.c;
   }
   out.yaw_deg = axis_yaw_deg(a);
+  // Arc covered by the inliers' normals around the axis (a flat face has one normal), in 10-degree bins
+  // holding at least 2% of the inliers (a box edge's blended normals fill the bins between its faces, but
+  // thinly).
+  int bins[36] = {0};
+  const Eigen::Vector3d e1 = perpendicular(a), e2 = a.cross(e1);
+  for (std::size_t k : inliers) {
+    const double ang = std::atan2(N[k].dot(e2), N[k].dot(e1)) * 180 / kPi + 180;  // [0, 360]
+    ++bins[std::min(35, int(ang / 10))];
+  }
+  int covered = 0;
+  for (int b : bins) covered += b >= std::max(3.0, 0.02 * double(inliers.size()));
+  const double arc_deg = 10.0 * covered;
   const double share = double(inliers.size()) / double(P.size());
   if (best.r < rmin || best.r > rmax) {
     out.reason = "radius " + std::to_string(best.r) + " m outside radius_range_m [" + std::to_string(rmin) +
@@ -265,6 +277,10 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
   } else if (share < cfg.min_inlier_ratio) {
     out.reason = "inlier share " + std::to_string(share) + " < min_inlier_ratio " +
                  std::to_string(cfg.min_inlier_ratio) + ": not a cylinder";
+  } else if (arc_deg < cfg.min_arc_deg) {
+    out.reason = "inlier normals cover " + std::to_string(int(arc_deg)) +
+                 " deg around the axis < min_arc_deg " + std::to_string(int(cfg.min_arc_deg)) +
+                 ": flat faces, not a cylinder";
   } else {
     out.valid = true;
   }

@@ -13,87 +13,111 @@ namespace gf::geometry {
 
 namespace {
 
-inline bool usable(const cv::Vec3f& p) {
-  return std::isfinite(p[2]);
-}
+// Camera-frame points of an organized cloud (CV_32FC3), read as they are.
+struct CloudGrid {
+  const cv::Mat& xyz;
+  int cols() const { return xyz.cols; }
+  int rows() const { return xyz.rows; }
+  bool get(int u, int v, Eigen::Vector3f& p) const {
+    const cv::Vec3f& q = xyz.at<cv::Vec3f>(v, u);
+    p = {q[0], q[1], q[2]};
+    return std::isfinite(q[2]);
+  }
+};
 
-// Difference along one image direction around `c`: central when both neighbours are usable, one-sided
-// when one is, false when none is.
-inline bool difference(const cv::Vec3f& c, const cv::Vec3f* lo, const cv::Vec3f* hi, float max_jump,
-                       cv::Vec3f& d) {
-  const bool l = lo && usable(*lo) && std::abs((*lo)[2] - c[2]) <= max_jump;
-  const bool h = hi && usable(*hi) && std::abs((*hi)[2] - c[2]) <= max_jump;
+// Camera-frame points back-projected from a depth image on the fly (no organized cloud is allocated: on a
+// 640x480 frame that is 3.7 MB of fresh memory per call).
+struct DepthGrid {
+  const cv::Mat& depth;
+  float ifx, ify, cx, cy;
+  DepthGrid(const cv::Mat& d, const Camera& cam)
+      : depth(d), ifx(float(1 / cam.fx)), ify(float(1 / cam.fy)), cx(float(cam.cx)), cy(float(cam.cy)) {}
+  int cols() const { return depth.cols; }
+  int rows() const { return depth.rows; }
+  bool get(int u, int v, Eigen::Vector3f& p) const {
+    const float z = depth.at<float>(v, u);
+    if (!(std::isfinite(z) && z > 0)) return false;
+    p = {(float(u) - cx) * ifx * z, (float(v) - cy) * ify * z, z};
+    return true;
+  }
+};
+
+// Difference along one image direction around c: central when both neighbours are usable (valid and on the
+// same surface), one-sided when one is, false when none is.
+template <class Grid>
+bool difference(const Grid& g, const Eigen::Vector3f& c, int u0, int v0, int u1, int v1, float max_jump,
+                Eigen::Vector3f& d) {
+  Eigen::Vector3f lo = Eigen::Vector3f::Zero(), hi = Eigen::Vector3f::Zero();
+  const bool l = u0 >= 0 && v0 >= 0 && g.get(u0, v0, lo) && std::abs(lo.z() - c.z()) <= max_jump;
+  const bool h = u1 < g.cols() && v1 < g.rows() && g.get(u1, v1, hi) && std::abs(hi.z() - c.z()) <= max_jump;
   if (l && h)
-    d = *hi - *lo;
+    d = hi - lo;
   else if (h)
-    d = *hi - c;
+    d = hi - c;
   else if (l)
-    d = c - *lo;
+    d = c - lo;
   else
     return false;
   return true;
 }
 
-}  // namespace
-
-bool organized_normal(const cv::Mat& xyz, int u, int v, const NormalConfig& cfg, Eigen::Vector3f& normal) {
+template <class Grid>
+bool normal_at(const Grid& g, int u, int v, const Eigen::Vector3f& c, const NormalConfig& cfg,
+               Eigen::Vector3f& n) {
   const int s = cfg.normal_step_px;
-  const cv::Vec3f& c = xyz.at<cv::Vec3f>(v, u);
-  if (!usable(c)) return false;
   const float jump = float(cfg.max_depth_jump_m);
-  const cv::Vec3f* left = u - s >= 0 ? &xyz.at<cv::Vec3f>(v, u - s) : nullptr;
-  const cv::Vec3f* right = u + s < xyz.cols ? &xyz.at<cv::Vec3f>(v, u + s) : nullptr;
-  const cv::Vec3f* up = v - s >= 0 ? &xyz.at<cv::Vec3f>(v - s, u) : nullptr;
-  const cv::Vec3f* down = v + s < xyz.rows ? &xyz.at<cv::Vec3f>(v + s, u) : nullptr;
-  cv::Vec3f du, dv;
-  if (!difference(c, left, right, jump, du) || !difference(c, up, down, jump, dv)) return false;
-  Eigen::Vector3f n = Eigen::Vector3f(du[0], du[1], du[2]).cross(Eigen::Vector3f(dv[0], dv[1], dv[2]));
+  Eigen::Vector3f du, dv;
+  if (!difference(g, c, u - s, v, u + s, v, jump, du) || !difference(g, c, u, v - s, u, v + s, jump, dv))
+    return false;
+  n = du.cross(dv);
   const float len = n.norm();
   if (!(len > 0)) return false;
   n /= len;
-  if (n.dot(Eigen::Vector3f(c[0], c[1], c[2])) > 0) n = -n;  // towards the camera
-  normal = n;
+  if (n.dot(c) > 0) n = -n;  // towards the camera
   return true;
 }
 
-Points masked_cloud(const cv::Mat& xyz, const cv::Mat& mask, const Eigen::Isometry3d& T_world_camera,
-                    const CloudConfig& cfg) {
-  require_type(xyz, CV_32FC3, "organized cloud");
+template <class Grid>
+Points cloud_of(const Grid& g, const cv::Mat& mask, const Eigen::Isometry3d& T_world_camera,
+                const CloudConfig& cfg) {
   if (!mask.empty()) {
     require_type(mask, CV_8UC1, "mask");
-    if (mask.size() != xyz.size()) throw std::invalid_argument("mask and depth image differ in size");
+    if (mask.cols != g.cols() || mask.rows != g.rows())
+      throw std::invalid_argument("mask and depth image differ in size");
   }
   if (cfg.stride_px < 1 || cfg.normals.normal_step_px < 1)
     throw std::invalid_argument("stride_px and normal_step_px must be >= 1");
   Points out;
-  const cv::Rect roi = mask.empty() ? cv::Rect(0, 0, xyz.cols, xyz.rows) : cv::boundingRect(mask);
+  const cv::Rect roi = mask.empty() ? cv::Rect(0, 0, g.cols(), g.rows()) : cv::boundingRect(mask);
   if (roi.area() == 0) {
     out.reason = "empty mask";
     return out;
   }
   const int s = cfg.stride_px;
-  const int u0 = (roi.x + s - 1) / s * s, v0 = (roi.y + s - 1) / s * s;  // keep the global pixel grid
-  const std::size_t guess = std::size_t(roi.area() / (s * s) + 1);
-  out.xyz.reserve(guess);
-  if (cfg.with_normals) out.normals.reserve(guess);
+  const int u0 = (roi.x + s - 1) / s * s, v0 = (roi.y + s - 1) / s * s;  // the global pixel grid
+  const int u_end = roi.x + roi.width, v_end = roi.y + roi.height;
+  // Count first so the output is allocated once, at its size (fresh pages are expensive).
+  std::size_t selected = 0;
+  for (int v = v0; v < v_end; v += s) {
+    const uchar* m = mask.empty() ? nullptr : mask.ptr<uchar>(v);
+    for (int u = u0; u < u_end; u += s) selected += !m || m[u];
+  }
+  out.xyz.reserve(selected);
+  if (cfg.with_normals) out.normals.reserve(selected);
   const Eigen::Matrix3f R = T_world_camera.rotation().cast<float>();
   const Eigen::Vector3d t = T_world_camera.translation();
   const float zmin = float(cfg.z_min_m), zmax = float(std::min(cfg.z_max_m, 1e30));
-  int selected = 0;
-  for (int v = v0; v < roi.y + roi.height; v += s) {
-    const cv::Vec3f* row = xyz.ptr<cv::Vec3f>(v);
+  for (int v = v0; v < v_end; v += s) {
     const uchar* m = mask.empty() ? nullptr : mask.ptr<uchar>(v);
-    for (int u = u0; u < roi.x + roi.width; u += s) {
+    for (int u = u0; u < u_end; u += s) {
       if (m && !m[u]) continue;
-      ++selected;
-      const cv::Vec3f& p = row[u];
-      if (!usable(p) || p[2] < zmin || p[2] > zmax) continue;
-      Eigen::Vector3f n;
+      Eigen::Vector3f p, n;
+      if (!g.get(u, v, p) || p.z() < zmin || p.z() > zmax) continue;
       if (cfg.with_normals) {
-        if (!organized_normal(xyz, u, v, cfg.normals, n)) continue;
+        if (!normal_at(g, u, v, p, cfg.normals, n)) continue;
         out.normals.push_back((R * n).cast<double>());
       }
-      out.xyz.push_back((R * Eigen::Vector3f(p[0], p[1], p[2])).cast<double>() + t);
+      out.xyz.push_back((R * p).cast<double>() + t);
     }
   }
   if (out.xyz.empty())
@@ -103,30 +127,26 @@ Points masked_cloud(const cv::Mat& xyz, const cv::Mat& mask, const Eigen::Isomet
   return out;
 }
 
+}  // namespace
+
+bool organized_normal(const cv::Mat& xyz, int u, int v, const NormalConfig& cfg, Eigen::Vector3f& normal) {
+  require_type(xyz, CV_32FC3, "organized cloud");
+  const CloudGrid g{xyz};
+  Eigen::Vector3f c;
+  if (u < 0 || v < 0 || u >= xyz.cols || v >= xyz.rows || !g.get(u, v, c)) return false;
+  return normal_at(g, u, v, c, cfg, normal);
+}
+
+Points masked_cloud(const cv::Mat& xyz, const cv::Mat& mask, const Eigen::Isometry3d& T_world_camera,
+                    const CloudConfig& cfg) {
+  require_type(xyz, CV_32FC3, "organized cloud");
+  return cloud_of(CloudGrid{xyz}, mask, T_world_camera, cfg);
+}
+
 Points masked_cloud(const cv::Mat& depth, const Camera& cam, const cv::Mat& mask,
                     const Eigen::Isometry3d& T_world_camera, const CloudConfig& cfg) {
   require_type(depth, CV_32FC1, "depth image");
-  if (mask.empty()) return masked_cloud(organized_cloud(depth, cam), mask, T_world_camera, cfg);
-  require_type(mask, CV_8UC1, "mask");
-  if (mask.size() != depth.size()) throw std::invalid_argument("mask and depth image differ in size");
-  const cv::Rect box = cv::boundingRect(mask);
-  if (box.area() == 0) {
-    Points out;
-    out.reason = "empty mask";
-    return out;
-  }
-  // Grow the box by the normal step (neighbours) and align it to the stride grid, so that the subsampled
-  // pixels are the same as on the full image.
-  const int g = cfg.normals.normal_step_px, s = std::max(cfg.stride_px, 1);
-  int x0 = std::max(0, box.x - g), y0 = std::max(0, box.y - g);
-  x0 -= x0 % s;
-  y0 -= y0 % s;
-  const cv::Rect roi = cv::Rect(x0, y0, box.x + box.width + g - x0, box.y + box.height + g - y0) &
-                       cv::Rect(0, 0, depth.cols, depth.rows);
-  Camera sub = cam;
-  sub.cx -= roi.x;
-  sub.cy -= roi.y;
-  return masked_cloud(organized_cloud(depth(roi), sub), mask(roi), T_world_camera, cfg);
+  return cloud_of(DepthGrid(depth, cam), mask, T_world_camera, cfg);
 }
 
 }  // namespace gf::geometry

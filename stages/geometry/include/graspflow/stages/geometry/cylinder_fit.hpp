@@ -14,8 +14,10 @@
 //
 // Outputs: axis (unit; mostly-vertical axes point up, others have yaw folded into (-90, 90]), radius, length
 // = inlier extent along the axis, centre of that axis segment (the grasp point), inliers, rms. A fit whose
-// radius is outside radius_range_m or whose inlier share is below min_inlier_ratio is returned with
-// valid = false and a reason (a box is not a cylinder). Deterministic for a given seed.
+// radius is outside radius_range_m, whose inlier share is below min_inlier_ratio, or whose inlier normals
+// cover less than min_arc_deg around the axis (10-degree bins holding >= 2% of the inliers: a box gives one
+// per face, the visible half of a cylinder about 14) is returned with valid = false and a reason (a box is
+// not a cylinder). Deterministic for a given seed.
 #pragma once
 
 #include <cstdint>
@@ -33,6 +35,7 @@ struct CylinderConfig {
   double normal_angle_deg = 25;
   std::pair<double, double> radius_range_m{0.02, 0.10};
   double min_inlier_ratio = 0.5;  // inliers / points below this: not a cylinder
+  double min_arc_deg = 60;        // inlier normals must cover this arc around the axis (a box's faces do not)
   int min_points = 30;
   Eigen::Vector3d axis_perpendicular_to = Eigen::Vector3d::Zero();  // zero = no constraint
   std::uint64_t seed = 1;

@@ -39,7 +39,7 @@ struct CloudConfig {
 Points masked_cloud(const cv::Mat& xyz, const cv::Mat& mask, const Eigen::Isometry3d& T_world_camera,
                     const CloudConfig& cfg = {});
 
-// The same from a depth image: only the mask's bounding box (plus the normal step) is back-projected.
+// The same from a depth image, back-projected on the fly (identical points to organized_cloud + the above).
 Points masked_cloud(const cv::Mat& depth, const Camera& cam, const cv::Mat& mask,
                     const Eigen::Isometry3d& T_world_camera, const CloudConfig& cfg = {});
 

@@ -1,0 +1,287 @@
+// cylinder_fit (stages/geometry/cylinder_fit.hpp): accuracy on analytic views of the 8 cm x 20 cm cylinder,
+// refusals, determinism, and the real PCL table scene (the mug).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_types.h>
+
+#include "geometry_synth.hpp"
+#include "graspflow/stages/geometry/cluster.hpp"
+#include "graspflow/stages/geometry/cylinder_fit.hpp"
+#include "graspflow/stages/geometry/normals.hpp"
+#include "graspflow/stages/geometry/plane_fit.hpp"
+
+using namespace gf;
+using namespace gf::geometry;
+
+namespace {
+
+double yaw_error_deg(double a, double b) {
+  double e = std::fmod(std::abs(a - b), 180.0);
+  return std::min(e, 180 - e);
+}
+
+struct Trial {
+  double yaw_err = 0, center_err = 0, radius_err = 0, length_err = 0, ms = 0;
+  bool valid = false;
+  std::string reason;
+};
+
+// A lying cylinder (r 4 cm, 20 cm) at yaw `yaw_deg` on the floor, seen from `height` m above the floor by a
+// camera looking at it from a small horizontal offset.
+Trial lying_trial(double yaw_deg, double height, const Eigen::Vector2d& offset, double sigma,
+                  const CylinderConfig& cc, const CloudConfig& pc, unsigned seed) {
+  const Camera cam;
+  synth::Scene s;
+  const double yaw = yaw_deg * synth::kPi / 180;
+  const synth::Cyl cyl{{0.3, -0.2, 0.04}, {std::cos(yaw), std::sin(yaw), 0}, 0.04, 0.20};
+  s.cylinders.push_back(cyl);
+  const Eigen::Vector3d eye(cyl.center.x() + offset.x(), cyl.center.y() + offset.y(), height);
+  const auto T = synth::look_at(eye, cyl.center, Eigen::Vector3d::UnitX());
+  synth::Render r = synth::render(s, cam, T);
+  if (sigma != 0) synth::add_noise(r.depth, sigma, seed);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Points cloud = masked_cloud(r.depth, cam, r.mask(10), T, pc);
+  const Cylinder c = fit_cylinder(cloud, cc);
+  const auto t1 = std::chrono::steady_clock::now();
+  Trial t;
+  t.ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  t.valid = c.valid;
+  t.reason = c.reason;
+  t.yaw_err = yaw_error_deg(c.yaw_deg, yaw_deg);
+  t.center_err = (c.center - cyl.center).norm();
+  t.radius_err = std::abs(c.radius_m - cyl.radius);
+  t.length_err = c.length_m - cyl.length;
+  return t;
+}
+
+struct Summary {
+  double yaw_mean = 0, yaw_max = 0, center_max = 0, center_mean = 0, radius_max = 0, ms_mean = 0;
+  int valid = 0;
+};
+
+Summary run_set(int n, double sigma, const CylinderConfig& cc, const CloudConfig& pc, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> yaw(-90, 90), h(0.5, 1.0), off(-0.05, 0.05);
+  Summary s;
+  for (int i = 0; i < n; ++i) {
+    const double y = yaw(rng), hh = h(rng);
+    const Eigen::Vector2d o(off(rng), off(rng));
+    const Trial t = lying_trial(y, hh, o, sigma, cc, pc, seed * 1000 + unsigned(i));
+    s.valid += t.valid;
+    s.yaw_mean += t.yaw_err / n;
+    s.yaw_max = std::max(s.yaw_max, t.yaw_err);
+    s.center_mean += t.center_err / n;
+    s.center_max = std::max(s.center_max, t.center_err);
+    s.radius_max = std::max(s.radius_max, t.radius_err);
+    s.ms_mean += t.ms / n;
+    if (!t.valid) std::printf("  trial %d (yaw %.1f, h %.2f) refused: %s\n", i, y, hh, t.reason.c_str());
+  }
+  std::printf(
+      "sigma %.1f mm: valid %d/%d, yaw error mean %.4f max %.4f deg, centre error mean %.2f max %.2f mm, "
+      "radius error max %.2f mm, cloud+fit %.3f ms\n",
+      sigma * 1e3, s.valid, n, s.yaw_mean, s.yaw_max, s.center_mean * 1e3, s.center_max * 1e3,
+      s.radius_max * 1e3, s.ms_mean);
+  return s;
+}
+
+CylinderConfig lying_config() {
+  CylinderConfig c;
+  c.axis_perpendicular_to = Eigen::Vector3d::UnitZ();
+  return c;
+}
+
+}  // namespace
+
+// The DESIGN.md targets: yaw error <= 0.1 deg mean, <= 0.3 deg max over 50 random yaws, grasp point (centre
+// of the axis segment) <= 1 cm 3D, noise-free 640x480 views from 0.5-1 m.
+TEST(CylinderFit, LyingFiftyRandomYawsConstrained) {
+  const Summary s = run_set(50, 0, lying_config(), CloudConfig{}, 7);
+  EXPECT_EQ(s.valid, 50);
+  EXPECT_LE(s.yaw_mean, 0.1);
+  EXPECT_LE(s.yaw_max, 0.3);
+  EXPECT_LE(s.center_max, 0.01);
+  EXPECT_LE(s.radius_max, 0.001);
+}
+
+// Without the constraint (5-DOF Gauss-Newton) the same targets hold.
+TEST(CylinderFit, LyingFiftyRandomYawsFree) {
+  const Summary s = run_set(50, 0, CylinderConfig{}, CloudConfig{}, 7);
+  EXPECT_EQ(s.valid, 50);
+  EXPECT_LE(s.yaw_mean, 0.1);
+  EXPECT_LE(s.yaw_max, 0.3);
+  EXPECT_LE(s.center_max, 0.01);
+}
+
+// Kinect-like noise (gaussian sigma 1-3 mm on depth): normals need a wider step; reported, and held to the
+// grasp tolerance (centre within 1 cm) and to the reference's yaw (0.12 deg mean, 0.4 deg max).
+TEST(CylinderFit, LyingWithDepthNoise) {
+  CloudConfig pc;
+  pc.normals.normal_step_px = 4;
+  CylinderConfig cc = lying_config();
+  cc.normal_angle_deg = 40;
+  cc.distance_threshold_m = 0.01;
+  for (double sigma : {0.001, 0.002, 0.003}) {
+    const Summary s = run_set(50, sigma, cc, pc, 11);
+    EXPECT_EQ(s.valid, 50) << "sigma " << sigma;
+    EXPECT_LE(s.center_max, 0.01) << "sigma " << sigma;
+    if (sigma <= 0.002) {
+      EXPECT_LE(s.yaw_mean, 0.12) << "sigma " << sigma;
+      EXPECT_LE(s.yaw_max, 0.4) << "sigma " << sigma;
+    }
+  }
+}
+
+// A standing cylinder seen obliquely: the free fit finds a vertical axis and the right radius.
+TEST(CylinderFit, StandingFreeAxis) {
+  const Camera cam;
+  synth::Scene s;
+  const synth::Cyl cyl{{0, 0, 0.10}, {0, 0, 1}, 0.04, 0.20};
+  s.cylinders.push_back(cyl);
+  const auto T = synth::look_at({0.5, 0.2, 0.6}, cyl.center, Eigen::Vector3d::UnitZ());
+  const synth::Render r = synth::render(s, cam, T);
+  const Cylinder c = fit_cylinder(masked_cloud(r.depth, cam, r.mask(10), T));
+  ASSERT_TRUE(c.valid) << c.reason;
+  EXPECT_LE(synth::axis_angle_deg(c.axis, Eigen::Vector3d::UnitZ()), 0.1);
+  EXPECT_GT(c.axis.z(), 0);  // mostly vertical axes point up
+  EXPECT_NEAR(c.radius_m, 0.04, 0.0005);
+  // The visible side spans the whole height; its centre is the object's centre.
+  EXPECT_NEAR(c.length_m, 0.20, 0.005);
+  EXPECT_LE((c.center - cyl.center).norm(), 0.005);
+}
+
+// A red box is not a cylinder: refused with a reason.
+TEST(CylinderFit, BoxIsRefused) {
+  const Camera cam;
+  synth::Scene s;
+  s.boxes.push_back({{0, 0, 0.05}, {0.10, 0.05, 0.05}, 0.4});
+  const auto T = synth::look_at({0.3, 0.3, 0.8}, {0, 0, 0.05}, Eigen::Vector3d::UnitX());
+  for (double sigma : {0.0, 0.002}) {
+    synth::Render r = synth::render(s, cam, T);
+    CloudConfig pc;
+    if (sigma > 0) {
+      synth::add_noise(r.depth, sigma, 5);
+      pc.normals.normal_step_px = 4;  // the noisy configuration of LyingWithDepthNoise
+    }
+    const Points cloud = masked_cloud(r.depth, cam, r.mask(100), T, pc);
+    ASSERT_GT(cloud.xyz.size(), 500u);
+    for (CylinderConfig cc : {CylinderConfig{}, lying_config()}) {
+      if (sigma > 0) cc.normal_angle_deg = 40, cc.distance_threshold_m = 0.01;
+      const Cylinder c = fit_cylinder(cloud, cc);
+      EXPECT_FALSE(c.valid) << "sigma " << sigma;
+      EXPECT_FALSE(c.reason.empty());
+      std::printf("box (sigma %.1f mm): %s\n", sigma * 1e3, c.reason.c_str());
+      cc.min_inlier_ratio = 0;  // the arc test alone refuses it too
+      const Cylinder d = fit_cylinder(cloud, cc);
+      EXPECT_FALSE(d.valid) << "sigma " << sigma;
+      std::printf("box (sigma %.1f mm, no inlier share test): %s\n", sigma * 1e3, d.reason.c_str());
+    }
+  }
+}
+
+// A fit whose radius lies outside the expected window is refused and says so.
+TEST(CylinderFit, RadiusOutsideRangeIsRefused) {
+  const Camera cam;
+  synth::Scene s;
+  s.cylinders.push_back({{0, 0, 0.15}, {1, 0, 0}, 0.15, 0.5});  // a 30 cm drum
+  const auto T = synth::look_at({0, 0.05, 1.2}, {0, 0, 0.15}, Eigen::Vector3d::UnitX());
+  const synth::Render r = synth::render(s, cam, T);
+  const Cylinder c = fit_cylinder(masked_cloud(r.depth, cam, r.mask(10), T), lying_config());
+  EXPECT_FALSE(c.valid);
+  EXPECT_NE(c.reason.find("radius"), std::string::npos) << c.reason;
+}
+
+TEST(CylinderFit, TooFewPointsAndMissingNormals) {
+  Points few;
+  few.xyz = {{0, 0, 0}, {1, 0, 0}};
+  few.normals = {{0, 0, 1}, {0, 0, 1}};
+  const Cylinder c = fit_cylinder(few);
+  EXPECT_FALSE(c.valid);
+  EXPECT_NE(c.reason.find("too few points"), std::string::npos) << c.reason;
+  Points no_normals;
+  no_normals.xyz.assign(100, Eigen::Vector3d::Zero());
+  EXPECT_THROW(fit_cylinder(no_normals), std::invalid_argument);
+  Points empty;
+  empty.reason = "empty mask";
+  const Cylinder e = fit_cylinder(empty);
+  EXPECT_FALSE(e.valid);
+  EXPECT_NE(e.reason.find("empty mask"), std::string::npos) << e.reason;
+}
+
+TEST(CylinderFit, DeterministicPerSeed) {
+  const Camera cam;
+  synth::Scene s;
+  s.cylinders.push_back({{0, 0, 0.04}, {std::cos(0.5), std::sin(0.5), 0}, 0.04, 0.20});
+  const auto T = synth::look_at({0.02, 0.01, 0.7}, {0, 0, 0.04}, Eigen::Vector3d::UnitX());
+  synth::Render r = synth::render(s, cam, T);
+  synth::add_noise(r.depth, 0.002, 3);
+  CloudConfig pc;
+  pc.normals.normal_step_px = 4;
+  const Points cloud = masked_cloud(r.depth, cam, r.mask(10), T, pc);
+  const Cylinder a = fit_cylinder(cloud), b = fit_cylinder(cloud);
+  EXPECT_EQ(a.yaw_deg, b.yaw_deg);
+  EXPECT_EQ(a.radius_m, b.radius_m);
+  EXPECT_EQ(a.inliers, b.inliers);
+  EXPECT_EQ(a.center, b.center);
+}
+
+// Real data: PCL's table scene. z pass-through [0, 1.5] m, normals from the organized cloud, plane, plane
+// removal, largest cluster, free cylinder fit: the mug's radius 0.0388-0.0396 m +- 1.5 mm and its axis within
+// 2 deg of the table normal.
+TEST(CylinderFit, PclTableSceneMug) {
+  pcl::PointCloud<pcl::PointXYZRGBA> pc;
+  const std::string file = GF_SHARED_DATA "/pcl_table_scene_mug/table_scene_mug_stereo_textured.pcd";
+  ASSERT_EQ(pcl::io::loadPCDFile(file, pc), 0) << file;
+  ASSERT_EQ(pc.width, 640u);
+  ASSERT_EQ(pc.height, 480u);
+  cv::Mat xyz(480, 640, CV_32FC3);
+  for (int v = 0; v < 480; ++v)
+    for (int u = 0; u < 640; ++u) {
+      const auto& p = pc.at(u, v);
+      xyz.at<cv::Vec3f>(v, u) = cv::Vec3f(p.x, p.y, p.z);
+    }
+  CloudConfig cc;
+  cc.z_max_m = 1.5;
+  cc.stride_px = 1;
+  cc.normals.normal_step_px = 4;
+  const auto I = Eigen::Isometry3d::Identity();
+  const auto t0 = std::chrono::steady_clock::now();
+  const Points cloud = masked_cloud(xyz, cv::Mat(), I, cc);
+  PlaneConfig plc;
+  plc.distance_threshold_m = 0.02;
+  plc.normal_angle_deg = 30;
+  plc.min_inliers = 10000;
+  const Plane table = fit_plane(cloud, plc);
+  const auto t1 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(table.valid) << table.reason;
+  std::printf("table: n (%.4f %.4f %.4f) d %.4f, %d inliers of %zu\n", table.normal.x(), table.normal.y(),
+              table.normal.z(), table.d, table.inliers, cloud.xyz.size());
+  // The reference plane (PCL tutorial) up to sign: ~ (0.0162, -0.8376, -0.5460, 0.5289).
+  EXPECT_LE(synth::axis_angle_deg(table.normal, {0.0162, -0.8376, -0.5460}), 2.0);
+  ClusterConfig kc;
+  kc.plane_distance_m = 0.015;
+  const Points mug = largest_cluster(cloud, &table, kc);
+  ASSERT_FALSE(mug.xyz.empty()) << mug.reason;
+  CylinderConfig cyc;
+  cyc.distance_threshold_m = 0.005;
+  cyc.normal_angle_deg = 30;
+  cyc.min_inlier_ratio = 0.3;
+  const Cylinder c = fit_cylinder(mug, cyc);
+  const auto t2 = std::chrono::steady_clock::now();
+  std::printf(
+      "mug: %zu points, radius %.4f m, axis (%.3f %.3f %.3f) %.2f deg from the table normal, length %.3f m, "
+      "%d inliers, rms %.2f mm; cloud+plane %.1f ms, cluster+cylinder %.1f ms\n",
+      mug.xyz.size(), c.radius_m, c.axis.x(), c.axis.y(), c.axis.z(),
+      synth::axis_angle_deg(c.axis, table.normal), c.length_m, c.inliers, c.rms_m * 1e3,
+      std::chrono::duration<double, std::milli>(t1 - t0).count(),
+      std::chrono::duration<double, std::milli>(t2 - t1).count());
+  ASSERT_TRUE(c.valid) << c.reason;
+  EXPECT_GE(c.radius_m, 0.0388 - 0.0015);
+  EXPECT_LE(c.radius_m, 0.0396 + 0.0015);
+  EXPECT_LE(synth::axis_angle_deg(c.axis, table.normal), 2.0);
+}
