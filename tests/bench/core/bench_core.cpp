@@ -9,6 +9,7 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <sstream>
 
 #include "bench_figures.hpp"
 #include "graspflow/core/graspflow.hpp"
@@ -19,20 +20,21 @@ gf::Registry g_registry;
 gf::PluginLoader g_loader{g_registry};
 
 std::string chain_json(bool with_source, int frames) {
-  std::string j = R"({"name": "chain10", "plugins": ["testing"], )";
-  if (!with_source) j += R"("inputs": {"x": "int"}, )";
-  j += R"("nodes": [)";
+  std::ostringstream j;
+  j << R"({"name": "chain10", "plugins": ["testing"], )";
+  if (!with_source) j << R"("inputs": {"x": "int"}, )";
+  j << R"("nodes": [)";
   std::string prev = "x";
   if (with_source) {
-    j += R"({"id": "src", "stage": "counter_source", "params": {"count": )" + std::to_string(frames) + "}},";
+    j << R"({"id": "src", "stage": "counter_source", "params": {"count": )" << frames << "}},";
     prev = "src.value";
   }
   for (int i = 0; i < 10; ++i) {
-    j += R"({"id": "n)" + std::to_string(i) + R"(", "stage": "add", "in": {"a": ")" + prev + R"("}})";
-    j += i < 9 ? "," : "";
+    j << R"({"id": "n)" << i << R"(", "stage": "add", "in": {"a": ")" << prev << R"("}})" << (i < 9 ? "," : "");
     prev = "n" + std::to_string(i) + ".sum";
   }
-  return j + R"(], "outputs": {"y": ")" + prev + R"("}})";
+  j << R"(], "outputs": {"y": ")" << prev << R"("}})";
+  return j.str();
 }
 
 gf::Graph compile(const std::string& json) {
@@ -110,12 +112,14 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   Collect rep;
   benchmark::RunSpecifiedBenchmarks(&rep);
-  double direct = rep.ns["direct10"] / 10.0 / 1000.0;
-  double embedded = rep.ns["embedded10"] / 10.0 / 1000.0;
-  double stream = rep.ns["stream10_20000frames/iterations:5"] / 20000.0 / 10.0 / 1e3;
-  if (rep.ns.count("stream10_20000frames/iterations:5") == 0)
+  auto per_call_ns = [&](const std::string& prefix) {
     for (const auto& [k, v] : rep.ns)
-      if (k.rfind("stream10", 0) == 0) stream = v / 20000.0 / 10.0 / 1e3;
+      if (k.rfind(prefix, 0) == 0) return v;
+    return 0.0;
+  };
+  double direct = per_call_ns("direct10") / 10.0 / 1e3;
+  double embedded = per_call_ns("embedded10") / 10.0 / 1e3;
+  double stream = per_call_ns("stream10") * 1e6 / 20000.0 / 10.0 / 1e3;  // reported in ms per iteration
   gf::bench::write_figures("bench_core", {{"framework_direct_per_stage_us", direct},
                                           {"framework_per_stage_us", embedded - direct},
                                           {"framework_per_stage_stream_us", stream - direct},
