@@ -31,7 +31,7 @@ std::string chain_json(bool with_source, int frames) {
   }
   for (int i = 0; i < 10; ++i) {
     j << R"({"id": "n)" << i << R"(", "stage": "add", "in": {"a": ")" << prev << R"("}})" << (i < 9 ? "," : "");
-    prev = "n" + std::to_string(i) + ".sum";
+    prev = std::string("n").append(std::to_string(i)).append(".sum");
   }
   j << R"(], "outputs": {"y": ")" << prev << R"("}})";
   return j.str();
