@@ -15,7 +15,7 @@ PRESET_FLAGS ?= -DCMAKE_BUILD_TYPE=Release
 
 DEB_PACKAGES := build-essential cmake ninja-build pkg-config git \
   libopencv-dev libpcl-dev libeigen3-dev libtbb-dev nlohmann-json3-dev libcli11-dev \
-  libgtest-dev libgmock-dev libbenchmark-dev python3-matplotlib clang libclang-rt-14-dev clang-format graphviz
+  libgtest-dev libgmock-dev libbenchmark-dev python3-matplotlib python3-numpy python3-pil clang libclang-rt-14-dev clang-format graphviz
 
 .PHONY: all deps configure build demo test bench install format clean
 

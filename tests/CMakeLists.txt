@@ -35,7 +35,7 @@ function(graspflow_bench name)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endfunction()
 
-foreach(area core stages plugins io sim integration accuracy mission fuzz bench)
+foreach(area core stages plugins io sim integration accuracy mission fuzz bench install)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()
