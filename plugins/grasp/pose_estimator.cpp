@@ -8,7 +8,7 @@ namespace gf {
 
 class PoseEstimatorNode final : public Stage {
  public:
-  enum In { kClass, kCylinder, kPlaneEdge, kCentroid, kVerdict, kPose };
+  enum In { kClass, kCylinder, kPlaneEdge, kCentroid, kVerdict, kPose, kPoints };
   enum Out { kGrasp };
 
   static Contract contract() {
@@ -24,6 +24,8 @@ class PoseEstimatorNode final : public Stage {
     c.input("centroid", "point", "centroid of the visible surface (consistency check; side fallback)", true);
     c.input("verdict", "verdict", "verify's decision; a refusal refuses the grasp", true);
     c.input("pose", "pose", "camera pose: sharpens the side fallback's push from centroid to axis", true);
+    c.input("points", "points",
+            "the object's cloud with normals: its top cap locates a standing object's axis", true);
     c.output("grasp", "grasp", "the plan, or mode none with a reason");
     c.param_double("object_radius_m", 0.04, 0.005, 0.5, "m", "expected cylinder radius");
     c.param_double("radius_tolerance_m", 0.01, 0.0005, 0.2, "m",
@@ -34,6 +36,9 @@ class PoseEstimatorNode final : public Stage {
                    "top grasp: approach pose this far above the grasp point");
     c.param_double("max_centroid_offset_m", 0.15, 0.01, 5, "m",
                    "refuse a cylinder centre further than this from the centroid (fit on something else)");
+    c.param_double("cap_normal_deg", 20, 0, 90, "deg",
+                   "side grasp: cloud points with a normal this close to +z form the cap");
+    c.param_int("min_cap_points", 30, 1, 10'000'000, "", "side grasp: fewer cap points than this: no cap");
     return c;
   }
 
@@ -50,6 +55,7 @@ class PoseEstimatorNode final : public Stage {
     if (ctx.has(kCentroid)) in.centroid = ctx.input<WorldPoint>(kCentroid);
     if (ctx.has(kVerdict)) in.verdict = ctx.input<Verdict>(kVerdict);
     if (ctx.has(kPose)) in.camera_position = ctx.input<Pose>(kPose).T_world_camera.translation();
+    if (ctx.has(kPoints)) in.object_cloud = &ctx.input<Points>(kPoints);
     ctx.output(kGrasp, estimate_grasp(in, cfg_));
   }
 

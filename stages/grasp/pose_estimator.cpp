@@ -66,21 +66,48 @@ Grasp plan_top(const PoseEstimatorInputs& in, const PoseEstimatorConfig& cfg) {
   return g;
 }
 
+struct Cap {
+  bool found = false;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+};
+
+Cap find_cap(const Points* cloud, const PoseEstimatorConfig& cfg) {
+  Cap cap;
+  if (!cloud || cloud->normals.size() != cloud->xyz.size()) return cap;
+  const double cos_max = std::cos(deg2rad(cfg.cap_normal_deg));
+  int n = 0;
+  for (std::size_t i = 0; i < cloud->xyz.size(); ++i) {
+    if (cloud->normals[i].z() < cos_max) continue;
+    cap.mean += cloud->xyz[i];
+    ++n;
+  }
+  if (n < cfg.min_cap_points || n == 0) return cap;
+  cap.mean /= n;
+  cap.found = true;
+  return cap;
+}
+
 Grasp plan_side(const PoseEstimatorInputs& in, const PoseEstimatorConfig& cfg) {
   if (!in.plane_edge) return refuse("standing object but no plane edge reached the planner");
   const PlaneEdge& e = *in.plane_edge;
   if (!e.valid) return refuse("plane edge: " + (e.reason.empty() ? std::string("not found") : e.reason));
   if (!e.feasible)
-    return refuse(e.reason.empty() ? fmt("side grasp infeasible: edge distance %.3f m", e.distance_m)
-                                   : "side grasp infeasible: " + e.reason);
+    return refuse(
+        e.reason.empty()
+            ? fmt("side grasp infeasible: object %.3f m from the support edge, beyond d_max", e.distance_m)
+            : "side grasp infeasible: " + e.reason);
 
   Grasp g;
   g.mode = Grasp::Side;
+  const Cap cap = find_cap(in.object_cloud, cfg);
   std::string cylinder_why = in.cylinder ? check_cylinder(*in.cylinder, cfg, true) : "no cylinder input";
   if (cylinder_why.empty()) cylinder_why = check_centroid_consistency(*in.cylinder, in, cfg);
   if (cylinder_why.empty()) {
     g.point = in.cylinder->center;
     g.point_source = "cylinder";
+  } else if (cap.found) {
+    g.point = cap.mean;
+    g.point_source = "cap";
   } else if (in.centroid && in.centroid->valid) {
     // Push the visible-surface centroid back onto the axis, horizontally away from the camera (or, without
     // a camera position, against the edge's outward direction, which points from the object to the drone).
@@ -101,8 +128,10 @@ Grasp plan_side(const PoseEstimatorInputs& in, const PoseEstimatorConfig& cfg) {
     g.point = c + offset * view.normalized();
     g.point_source = "centroid";
   } else {
-    return refuse("side grasp: " + cylinder_why + ", and no valid centroid to fall back on");
+    return refuse("side grasp: " + cylinder_why +
+                  ", no top cap in view, and no valid centroid to fall back on");
   }
+  if (cap.found && cap.mean.z() > e.support_height_m) g.point.z() = 0.5 * (cap.mean.z() + e.support_height_m);
   g.approach = e.approach;
   g.approach.translation().z() = g.point.z();
   g.yaw_deg = e.approach_yaw_deg;

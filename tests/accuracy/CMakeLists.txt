@@ -5,7 +5,7 @@ if(NOT TARGET graspflow_test_scenes OR NOT TARGET graspflow_stages_geometry OR N
   return()
 endif()
 set(GF_ACCURACY_LIBS graspflow_test_scenes graspflow_stages_vision graspflow_stages_geometry)
-set(GF_ACCURACY_TESTS test_top_grasp_accuracy)
+set(GF_ACCURACY_TESTS test_top_grasp_accuracy test_side_grasp_accuracy)
 foreach(t ${GF_ACCURACY_TESTS})
   graspflow_test(${t} SOURCES ${t}.cpp LIBS ${GF_ACCURACY_LIBS} LABELS accuracy)
   add_dependencies(${t} graspflow_vision graspflow_geometry graspflow_grasp)

@@ -237,6 +237,39 @@ TEST(PoseEstimator, SideFallbackWithoutCameraUsesTheFarLimitAgainstOutward) {
   EXPECT_NE(none.reason.find("no valid centroid"), std::string::npos) << none.reason;
 }
 
+// Seen from above, a standing cylinder shows its top cap (normals up) and a sliver of wall: the cap's mean
+// is the axis; the height is half-way between the cap and the support.
+TEST(PoseEstimator, SideGraspFromTheTopCap) {
+  gf::Points cloud;
+  const Eigen::Vector3d axis(2.0, 0.1, 0);
+  for (int i = -8; i <= 8; ++i)
+    for (int j = -8; j <= 8; ++j) {
+      const Eigen::Vector2d d(i * 0.005, j * 0.005);
+      if (d.norm() > 0.04) continue;
+      cloud.xyz.emplace_back(axis.x() + d.x(), axis.y() + d.y(), 1.0);
+      cloud.normals.emplace_back(0, 0, 1);
+    }
+  for (int k = 0; k < 200; ++k) {  // wall points on the side facing -x, all below the cap
+    const double a = kPi * (0.75 + 0.5 * k / 200.0);
+    cloud.xyz.emplace_back(axis.x() + 0.04 * std::cos(a), axis.y() + 0.04 * std::sin(a), 0.95 - 0.0005 * k);
+    cloud.normals.emplace_back(std::cos(a), std::sin(a), 0);
+  }
+  gf::PoseEstimatorInputs in;
+  in.cls = cls(gf::BlobClass::Standing);
+  in.plane_edge = feasible_edge();  // support top at 0.8 m
+  gf::Cylinder refused;
+  refused.reason = "inlier share 0.21 < 0.5";
+  in.cylinder = refused;
+  in.object_cloud = &cloud;
+  const gf::Grasp g = gf::estimate_grasp(in, {});
+  ASSERT_EQ(g.mode, gf::Grasp::Side) << g.reason;
+  EXPECT_EQ(g.point_source, "cap");
+  EXPECT_NEAR(g.point.x(), 2.0, 1e-9);
+  EXPECT_NEAR(g.point.y(), 0.1, 1e-9);
+  EXPECT_NEAR(g.point.z(), 0.9, 1e-9);
+  EXPECT_NEAR(g.approach.translation().z(), 0.9, 1e-9);
+}
+
 TEST(PoseEstimator, VisibleCentroidOffsetLimits) {
   // Far away: pixel-uniform samples of a half circle average to pi r / 4 from the centre.
   EXPECT_NEAR(gf::visible_centroid_offset_m(0.04, 1000), kPi * 0.04 / 4, 1e-6);
