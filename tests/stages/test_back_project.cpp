@@ -1,0 +1,133 @@
+// back_project (stages/geometry/back_project.hpp): blob centres to world points vs analytic ray casting.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "geometry_synth.hpp"
+#include "graspflow/stages/geometry/back_project.hpp"
+#include "graspflow/stages/geometry/pinhole.hpp"
+
+using namespace gf;
+using namespace gf::geometry;
+
+namespace {
+
+Blob blob_at(double u, double v) {
+  Blob b;
+  b.center = {u, v};
+  return b;
+}
+
+Blobs blobs_of(std::vector<Blob> items) {
+  Blobs b;
+  b.items = std::move(items);
+  return b;
+}
+
+// The floor point seen through pixel (u, v), by ray-plane intersection in double precision.
+Eigen::Vector3d floor_point(const Camera& cam, const Eigen::Isometry3d& T, double u, double v) {
+  const Eigen::Vector3d d = T.linear() * Eigen::Vector3d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1);
+  const double t = -T.translation().z() / d.z();
+  return T.translation() + t * d;
+}
+
+}  // namespace
+
+// Tilted cameras over a floor: every back-projected centre lies on the analytic floor point of its pixel.
+// Integer centres: the median of a symmetric window on a plane is the centre's depth (depth is monotone in
+// the pixel offset), so the error is float rounding only (< 0.1 mm at 2 m).
+TEST(BackProject, FloorPointsMatchRayCasting) {
+  const Camera cam;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> h(0.4, 2.0), off(-0.6, 0.6), tilt(-0.3, 0.3);
+  std::uniform_int_distribution<int> pu(5, 634), pv(5, 474);
+  double worst = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Vector3d eye(off(rng), off(rng),
+                              h(rng));  // tilted at most ~17 deg: the floor fills the view
+    const auto T = synth::look_at(eye, {eye.x() + tilt(rng) * eye.z(), eye.y() + tilt(rng) * eye.z(), 0},
+                                  Eigen::Vector3d::UnitX());
+    const synth::Render r = synth::render(synth::Scene{}, cam, T);
+    Blobs blobs;
+    for (int i = 0; i < 10; ++i) blobs.items.push_back(blob_at(pu(rng), pv(rng)));
+    const Points pts = back_project(blobs, r.depth, cam, T);
+    ASSERT_EQ(pts.xyz.size(), blobs.items.size());
+    ASSERT_EQ(pts.valid.size(), blobs.items.size());
+    for (std::size_t i = 0; i < blobs.items.size(); ++i) {
+      ASSERT_TRUE(pts.valid[i]) << pts.reason << " centre " << blobs.items[i].center;
+      const auto& c = blobs.items[i].center;
+      worst = std::max(worst, (pts.xyz[i] - floor_point(cam, T, c.x, c.y)).norm());
+    }
+    EXPECT_TRUE(pts.reason.empty()) << pts.reason;
+  }
+  EXPECT_LE(worst, 1e-4);
+  std::printf("worst floor back-projection error %.3g m\n", worst);
+}
+
+// The top of a standing cylinder seen from above: the point is on the top disk (z = height), at the pixel's
+// ray; the pinhole inverse X = (u - cx) z / fx, Y = (v - cy) z / fy in the camera frame.
+TEST(BackProject, PinholeInverseOnAnObject) {
+  const Camera cam;
+  synth::Scene s;
+  s.cylinders.push_back({{0.1, 0.05, 0.10}, {0, 0, 1}, 0.04, 0.20});
+  const auto T = synth::look_at({0.1, 0.05, 1.0}, {0.1, 0.05, 0.0}, Eigen::Vector3d::UnitX());
+  const synth::Render r = synth::render(s, cam, T);
+  const Blob b = synth::blob_of(r.mask(10));
+  Blobs blobs;
+  blobs.items.push_back(b);
+  const Points pts = back_project(blobs, r.depth, cam, T);
+  ASSERT_TRUE(pts.valid[0]);
+  EXPECT_NEAR(pts.xyz[0].z(), 0.20, 1e-5);
+  EXPECT_NEAR(pts.xyz[0].x(), 0.1, 0.002);  // the blob centre is the projected disk centre, within 1 px
+  EXPECT_NEAR(pts.xyz[0].y(), 0.05, 0.002);
+  // Camera frame (no pose): the pinhole inverse itself.
+  const Points cam_pts = back_project(blobs, r.depth, cam, Eigen::Isometry3d::Identity());
+  const double z = r.depth.at<float>(int(std::lround(b.center.y)), int(std::lround(b.center.x)));
+  EXPECT_NEAR(cam_pts.xyz[0].x(), (b.center.x - cam.cx) * z / cam.fx, 1e-6);
+  EXPECT_NEAR(cam_pts.xyz[0].y(), (b.center.y - cam.cy) * z / cam.fy, 1e-6);
+  EXPECT_NEAR(cam_pts.xyz[0].z(), z, 1e-6);
+}
+
+// Holes: missing depth under one blob makes its point invalid with a reason; a partly missing window and a
+// single wrong pixel do not move the median.
+TEST(BackProject, MissingDepthAndOutliers) {
+  const Camera cam;
+  const auto T = synth::look_at({0, 0, 1.0}, {0, 0, 0}, Eigen::Vector3d::UnitX());
+  synth::Render r = synth::render(synth::Scene{}, cam, T);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  r.depth(cv::Rect(95, 95, 11, 11)).setTo(nan);  // all of blob 0's window
+  r.depth(cv::Rect(300, 200, 3, 5)).setTo(nan);  // part of blob 1's window (5x5 around (301, 201))
+  r.depth.at<float>(400, 500) = 0.3f;            // one wrong pixel in blob 2's window
+  r.depth(cv::Rect(600, 10, 5, 5)).setTo(0.0f);  // zeros count as missing too
+  Blobs blobs;
+  blobs.items = {blob_at(100, 100), blob_at(301, 201), blob_at(500, 400), blob_at(602, 12)};
+  const Points pts = back_project(blobs, r.depth, cam, T);
+  EXPECT_FALSE(pts.valid[0]);
+  EXPECT_TRUE(pts.valid[1]);
+  EXPECT_TRUE(pts.valid[2]);
+  EXPECT_FALSE(pts.valid[3]);
+  EXPECT_NE(pts.reason.find("2 of 4"), std::string::npos) << pts.reason;
+  EXPECT_LE((pts.xyz[1] - floor_point(cam, T, 301, 201)).norm(), 1e-5);
+  EXPECT_LE((pts.xyz[2] - floor_point(cam, T, 500, 400)).norm(), 1e-5);
+  // window_px 0 reads the centre pixel only: the wrong pixel is then taken as it is.
+  const Points raw = back_project(blobs_of({blob_at(500, 400)}), r.depth, cam, T, {0});
+  EXPECT_NEAR(raw.xyz[0].z(), 1.0 - 0.3, 1e-6);
+}
+
+TEST(BackProject, EmptyAndBadInput) {
+  const Camera cam;
+  cv::Mat depth(480, 640, CV_32FC1, cv::Scalar(1.0));
+  Blobs none;
+  none.reason = "empty mask";
+  const Points pts = back_project(none, depth, cam, Eigen::Isometry3d::Identity());
+  EXPECT_TRUE(pts.xyz.empty());
+  EXPECT_EQ(pts.reason, "empty mask");
+  cv::Mat wrong(480, 640, CV_16UC1, cv::Scalar(5000));
+  EXPECT_THROW(back_project(blobs_of({blob_at(1, 1)}), wrong, cam, Eigen::Isometry3d::Identity()),
+               std::invalid_argument);
+  // A centre outside the image has no depth: invalid, not a crash.
+  const Points out = back_project(blobs_of({blob_at(-50, 900)}), depth, cam, Eigen::Isometry3d::Identity());
+  EXPECT_FALSE(out.valid[0]);
+}
