@@ -190,6 +190,11 @@ TEST(BlobDetect, ComponentsAreExactlyConnectedComponentsWithStats) {
           cv::ellipse(m, c, cv::Size(r(rng), r(rng)), 30.0 * i, 0, 360, 255, cv::FILLED);
       }
     }
+    if (k % 10 == 9) {  // and speckle: thousands of tiny components
+      cv::Mat noise(m.size(), CV_32F);
+      cv::randu(noise, 0, 1);
+      m.setTo(255, noise < 0.02);
+    }
     cv::Mat labels, stats, centroids;
     const int n = cv::connectedComponentsWithStats(m, labels, stats, centroids, 8, CV_32S);
     const gf::Blobs b = blob_detect(m, BlobConfig{1, 0, 100000});

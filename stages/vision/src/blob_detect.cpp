@@ -36,31 +36,65 @@ int find_root(std::vector<int>& parent, int i) {
   return i;
 }
 
-double box_gap(const cv::Rect& a, const cv::Rect& b) {
+// Whether the pixel-centre distance between two boxes is at most d (a lower bound of the pixels' distance).
+bool boxes_within(const cv::Rect& a, const cv::Rect& b, double d) {
   const int gx = std::max({0, b.x - (a.x + a.width - 1), a.x - (b.x + b.width - 1)});
+  if (gx > d) return false;
   const int gy = std::max({0, b.y - (a.y + a.height - 1), a.y - (b.y + b.height - 1)});
-  return std::hypot(gx, gy);
+  return gy <= d && double(gx) * gx + double(gy) * gy <= d * d;
 }
 
-// The component's own pixels inside `roi` (255), drawn into `out` (CV_8UC1 of roi's size, not cleared):
-// its outer border filled, its holes cut out, and the result ANDed with the mask.
-void paint_component(const cv::Mat& mask, const std::vector<std::vector<cv::Point>>& contours,
-                     const Component& c, cv::Rect roi, cv::Mat& out) {
-  cv::Mat fill(roi.size(), CV_8UC1, cv::Scalar(0));
-  cv::drawContours(fill, contours, c.outer, cv::Scalar(255), cv::FILLED, cv::LINE_8, cv::noArray(), 0,
-                   -roi.tl());
-  for (int h : c.holes) {  // a hole's interior is background or another component; its border is ours
-    cv::drawContours(fill, contours, h, cv::Scalar(0), cv::FILLED, cv::LINE_8, cv::noArray(), 0, -roi.tl());
-    cv::drawContours(fill, contours, h, cv::Scalar(255), 1, cv::LINE_8, cv::noArray(), 0, -roi.tl());
+// The component's own pixels: its outer border filled, its holes cut out (their borders are the
+// component's), ANDed with the mask. Returns their count and coordinate sums; when `out` (a CV_8UC1 view
+// of the component's box) is given, also sets them to 255 there. Polygons are drawn one by one with
+// fillPoly/polylines: cv::drawContours walks the whole contour list on every call, which makes thousands of
+// specks quadratic. `scratch` is reused between calls.
+struct PixelSums {
+  long long count = 0;
+  double sx = 0, sy = 0;
+};
+PixelSums paint_component(const cv::Mat& mask, const std::vector<std::vector<cv::Point>>& contours,
+                          const Component& c, cv::Mat& scratch, cv::Mat out = {}) {
+  const cv::Rect roi = c.box;
+  const std::vector<cv::Point>& outer = contours[c.outer];
+  PixelSums sums;
+  if (outer.size() == 1) {  // a single pixel
+    if (!out.empty()) out.at<uint8_t>(0, 0) = 255;
+    return {1, double(outer[0].x), double(outer[0].y)};
+  }
+  if (scratch.rows < roi.height || scratch.cols < roi.width)
+    scratch.create(std::max(scratch.rows, roi.height), std::max(scratch.cols, roi.width), CV_8UC1);
+  cv::Mat fill = scratch(cv::Rect(0, 0, roi.width, roi.height));
+  fill.setTo(0);
+  const cv::Point* pts[1] = {outer.data()};
+  int npts[1] = {int(outer.size())};
+  cv::fillPoly(fill, pts, npts, 1, cv::Scalar(255), cv::LINE_8, 0, -roi.tl());
+  std::vector<cv::Point> hole;
+  for (int h : c.holes) {
+    hole.clear();
+    for (const auto& p : contours[h]) hole.push_back(p - roi.tl());
+    pts[0] = hole.data();
+    npts[0] = int(hole.size());
+    cv::fillPoly(fill, pts, npts, 1, cv::Scalar(0), cv::LINE_8);
+    cv::polylines(fill, pts, npts, 1, true, cv::Scalar(255), 1, cv::LINE_8);
   }
   const cv::Mat m = mask(roi);
   for (int y = 0; y < roi.height; ++y) {
     const uint8_t* f = fill.ptr<uint8_t>(y);
     const uint8_t* s = m.ptr<uint8_t>(y);
-    uint8_t* o = out.ptr<uint8_t>(y);
+    uint8_t* o = out.empty() ? nullptr : out.ptr<uint8_t>(y);
+    long long row_count = 0;
+    double row_sx = 0;
     for (int x = 0; x < roi.width; ++x)
-      if (f[x] && s[x]) o[x] = 255;
+      if (f[x] && s[x]) {
+        ++row_count, row_sx += x;
+        if (o) o[x] = 255;
+      }
+    sums.count += row_count;
+    sums.sx += row_sx + double(row_count) * roi.x;
+    sums.sy += double(row_count) * (roi.y + y);
   }
+  return sums;
 }
 
 // Smallest pixel-centre distance between two components' border points, only looking at points that can be
@@ -120,36 +154,51 @@ Blobs blob_detect(const cv::Mat& mask, const BlobConfig& config) {
     return result;
   }
   // Exact pixel count and centroid of each component.
+  cv::Mat scratch;
   for (Component& c : comp) {
-    cv::Mat own(c.box.size(), CV_8UC1, cv::Scalar(0));
-    paint_component(mask, contours, c, c.box, own);
-    const cv::Moments m = cv::moments(own, true);
-    c.area = int(std::lround(m.m00));
-    c.centroid = {c.box.x + m.m10 / m.m00, c.box.y + m.m01 / m.m00};
+    const PixelSums p = paint_component(mask, contours, c, scratch);
+    c.area = int(p.count);
+    c.centroid = {p.sx / double(p.count), p.sy / double(p.count)};
   }
 
-  // Merge: candidate pairs by box gap (sweep over x), then the exact nearest-pixel distance.
+  // Merge: candidate pairs from a grid of cells (each component listed in the cells its box covers, each
+  // looking at the cells within d of its box), box distance first, then the exact nearest-pixel distance.
   std::vector<int> parent(n);
   std::iota(parent.begin(), parent.end(), 0);
   std::vector<Link> links;
   const double d = config.merge_distance_px;
   if (d > 0 && n > 1) {
-    std::vector<int> order(n);
-    std::iota(order.begin(), order.end(), 0);
-    std::sort(order.begin(), order.end(), [&](int a, int b) { return comp[a].box.x < comp[b].box.x; });
-    for (std::size_t i = 0; i < order.size(); ++i) {
-      const cv::Rect& box = comp[order[i]].box;
-      for (std::size_t j = i + 1; j < order.size() && comp[order[j]].box.x <= box.x + box.width - 1 + d;
-           ++j) {
-        const int a = order[i], b = order[j];
-        if (box_gap(box, comp[b].box) > d) continue;
-        Link link{a, b, {}, {}};
-        if (nearest_pair(contours, comp[a], comp[b], d, link.pa, link.pb) <= d) {
-          links.push_back(link);
-          const int ra = find_root(parent, a), rb = find_root(parent, b);
-          if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
-        }
-      }
+    const int reach = int(std::ceil(d)), cell = std::max(16, reach);
+    const int gw = (mask.cols + cell - 1) / cell, gh = (mask.rows + cell - 1) / cell;
+    std::vector<cv::Rect> boxes(n);
+    for (int i = 0; i < n; ++i) boxes[i] = comp[i].box;
+    std::vector<std::vector<int>> grid(std::size_t(gw) * gh);
+    for (int i = 0; i < n; ++i)
+      for (int cy = boxes[i].y / cell; cy <= (boxes[i].y + boxes[i].height - 1) / cell; ++cy)
+        for (int cx = boxes[i].x / cell; cx <= (boxes[i].x + boxes[i].width - 1) / cell; ++cx)
+          grid[std::size_t(cy) * gw + cx].push_back(i);
+    std::vector<int> seen(n, -1);
+    for (int a = 0; a < n; ++a) {
+      const cv::Rect& box = boxes[a];
+      const int cx0 = std::max(0, (box.x - reach) / cell),
+                cx1 = std::min(gw - 1, (box.x + box.width - 1 + reach) / cell);
+      const int cy0 = std::max(0, (box.y - reach) / cell),
+                cy1 = std::min(gh - 1, (box.y + box.height - 1 + reach) / cell);
+      for (int cy = cy0; cy <= cy1; ++cy)
+        for (int cx = cx0; cx <= cx1; ++cx)
+          for (int b : grid[std::size_t(cy) * gw + cx]) {
+            if (b <= a || seen[b] == a) continue;
+            seen[b] = a;
+            if (!boxes_within(box, boxes[b], d)) continue;
+            const int ra = find_root(parent, a), rb = find_root(parent, b);
+            if (ra == rb)
+              continue;  // already joined: only a spanning tree of links is kept (one bridge each)
+            Link link{a, b, {}, {}};
+            if (nearest_pair(contours, comp[a], comp[b], d, link.pa, link.pb) <= d) {
+              links.push_back(link);
+              parent[std::max(ra, rb)] = std::min(ra, rb);
+            }
+          }
     }
   }
 
@@ -213,7 +262,7 @@ Blobs blob_detect(const cv::Mat& mask, const BlobConfig& config) {
       for (int i = 0; i < n; ++i)
         if (group_of[i] == g) {
           cv::Mat part = region(comp[i].box - grp.box.tl());
-          paint_component(mask, contours, comp[i], comp[i].box, part);
+          paint_component(mask, contours, comp[i], scratch, part);
         }
       for (const Link& k : links)
         if (group_of[k.a] == g)
