@@ -64,7 +64,7 @@ TEST(Verify, CentreRadius) {
 
 TEST(Verify, BlobIndexAndUnknownSize) {
   gf::Verdict v = verify_blob(blobs_of_rect({280, 200, 80, 80}), VerifyConfig{1, 0.5, 2});
-  EXPECT_EQ(v.reason, "no blob at index 1");
+  EXPECT_EQ(v.reason, "no blob at index 1 (1 blobs)");
   gf::Blobs no_size = blobs_of_rect({280, 200, 80, 80});
   no_size.image_size = {};
   EXPECT_THROW(verify_blob(no_size), std::invalid_argument);

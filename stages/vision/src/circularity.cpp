@@ -20,13 +20,9 @@ std::string fmt(const char* f, double a, double b = 0) {
 
 BlobClass classify_circularity(const Blobs& blobs, const CircularityConfig& cfg) {
   BlobClass out;
-  if (cfg.blob_index < 0 || cfg.blob_index >= int(blobs.items.size())) {
-    out.reason = blobs.items.empty() ? "no blob" + (blobs.reason.empty() ? "" : " (" + blobs.reason + ")")
-                                     : "no blob at index " + std::to_string(cfg.blob_index) + " (" +
-                                           std::to_string(blobs.items.size()) + " blobs)";
-    return out;
-  }
-  const Blob& b = blobs.items[cfg.blob_index];
+  const Blob* selected = select_blob(blobs, cfg.blob_index, out.reason);
+  if (!selected) return out;
+  const Blob& b = *selected;
   out.circularity = b.contour.empty()
                         ? (b.perimeter_px > 0 ? 4 * M_PI * b.area_px / (b.perimeter_px * b.perimeter_px) : 0)
                         : circularity_of(b.area_px, b.contour);

@@ -32,10 +32,10 @@ AxisResult contour_axis(const Blobs& blobs, const AxisConfig& cfg, const Camera*
     r.cylinder.reason = std::move(why);
     return r;
   };
-  if (cfg.blob_index < 0 || cfg.blob_index >= int(blobs.items.size()))
-    return refuse(blobs.items.empty() ? "no blob" + (blobs.reason.empty() ? "" : " (" + blobs.reason + ")")
-                                      : "no blob at index " + std::to_string(cfg.blob_index));
-  const Blob& b = blobs.items[cfg.blob_index];
+  std::string why;
+  const Blob* selected = select_blob(blobs, cfg.blob_index, why);
+  if (!selected) return refuse(why);
+  const Blob& b = *selected;
   const PrincipalAxis a = principal_axis(b.contour);
   if (!a.valid) return refuse("blob has no area to take moments of");
   r.elongation = a.elongation();

@@ -117,6 +117,15 @@ std::string join_words(const std::vector<std::string>& w) {
   return s;
 }
 
+const Blob* select_blob(const Blobs& blobs, int index, std::string& why) {
+  if (index >= 0 && index < int(blobs.items.size())) return &blobs.items[index];
+  if (blobs.items.empty())
+    why = "no blob" + (blobs.reason.empty() ? std::string() : " (" + blobs.reason + ")");
+  else
+    why = "no blob at index " + std::to_string(index) + " (" + std::to_string(blobs.items.size()) + " blobs)";
+  return nullptr;
+}
+
 double fold_axis_deg(double deg) {
   double d = std::fmod(deg, 180.0);
   if (d <= -90) d += 180;

@@ -14,12 +14,9 @@ Verdict verify_blob(const Blobs& blobs, const VerifyConfig& cfg, const Camera* c
   if ((size.width <= 0 || size.height <= 0) && camera) size = {camera->width, camera->height};
   if (size.width <= 0 || size.height <= 0)
     throw std::invalid_argument("verify: image size unknown (blobs carry none and no camera is connected)");
-  if (cfg.blob_index < 0 || cfg.blob_index >= int(blobs.items.size())) {
-    v.reason = blobs.items.empty() ? "no blob" + (blobs.reason.empty() ? "" : " (" + blobs.reason + ")")
-                                   : "no blob at index " + std::to_string(cfg.blob_index);
-    return v;
-  }
-  const Blob& b = blobs.items[cfg.blob_index];
+  const Blob* selected = select_blob(blobs, cfg.blob_index, v.reason);
+  if (!selected) return v;
+  const Blob& b = *selected;
   const auto sides = borders_touched(b.bbox, size, cfg.border_margin_px);
   if (!sides.empty()) {
     v.reason = "blob touches the " + join_words(sides) + (sides.size() > 1 ? " borders" : " border") +

@@ -48,7 +48,7 @@ struct Blob {
   cv::Rect bbox;                      // bounding box of the region
   std::vector<cv::Point> contour;     // outer contour, OpenCV order
   bool touches_border = false;        // some pixel lies on the image border
-  int label = 0;                      // index in the label image (merged blobs keep the first)
+  int label = 0;                      // id of the blob's first component, 1-based (merged blobs keep the first)
   int parts = 1;                      // connected components merged into this blob (blob_detect)
 };
 // `blobs`: largest first. `reason` says why the list is empty ("empty mask", "no blob >= 150 px").

@@ -9,6 +9,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "graspflow/stages/types.hpp"
+
 namespace gf::vision {
 
 // The outer contour (CHAIN_APPROX_NONE) of the largest 8-connected region of `binary` (non-zero = in),
@@ -50,6 +52,10 @@ CircleFit fit_circle(const std::vector<cv::Point>& points);
 std::vector<std::string> borders_touched(const cv::Rect& bbox, cv::Size image, int margin_px);
 // "left", "left and top", "left, top and right".
 std::string join_words(const std::vector<std::string>& words);
+
+// The blob a stage works on, or null with `why` set: "no blob (empty mask)" (the list's own reason), or
+// "no blob at index 2 (2 blobs)".
+const Blob* select_blob(const Blobs& blobs, int index, std::string& why);
 
 // Angle folded into (-90, 90] degrees (an axis has no sign).
 double fold_axis_deg(double deg);
