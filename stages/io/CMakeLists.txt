@@ -2,6 +2,7 @@
 add_library(graspflow_stages_io STATIC
   src/associate.cpp
   src/image_io.cpp
+  src/overlay.cpp
   src/pcd_reader.cpp
   src/tum_index.cpp
   src/tum_reader.cpp

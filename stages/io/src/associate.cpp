@@ -122,8 +122,10 @@ void OnlineAssociator::decide() {
       if (!best) continue;
       const auto& [key, j] = *best;
       const int64_t d = std::get<0>(key);
-      if (best_key_of_b(j) != key) continue;                                // pb_[j] has a better candidate
-      if (!(d < future_b(pa_[i].ts) && d < future_a(pb_[j].ts))) continue;  // a future stamp might beat it
+      if (best_key_of_b(j) != key) continue;  // pb_[j] has a better candidate
+      // A future candidate of a (or b) has |dt| >= the bound and a later b (or a) index, so it loses ties:
+      // the pair is final when d <= both bounds.
+      if (!(d <= future_b(pa_[i].ts) && d <= future_a(pb_[j].ts))) continue;
       resolve_a(pa_[i].idx, pb_[j].idx);
       pa_.erase(pa_.begin() + std::ptrdiff_t(i));
       pb_.erase(pb_.begin() + std::ptrdiff_t(j));
