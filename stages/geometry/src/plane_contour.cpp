@@ -129,8 +129,11 @@ PlaneEdge plane_contour(const cv::Mat& depth, const Blob& blob, const Camera& ca
     return out;
   }
   const auto& contour = contours[std::size_t(chosen)];
-  if (cv::contourArea(contour) < cfg.min_support_px) {
-    out.reason = "support region smaller than min_support_px";
+  const double support_px = cv::contourArea(contour) - cv::countNonZero(object_mask);
+  if (support_px < cfg.min_support_px) {
+    out.reason = "no support around the object at height " + std::to_string(out.support_height_m) + " m (" +
+                 std::to_string(int(std::max(0.0, support_px))) + " px < min_support_px " +
+                 std::to_string(cfg.min_support_px) + ")";
     return out;
   }
 

@@ -48,14 +48,29 @@ Plane fit_plane(const Points& cloud, const PlaneConfig& cfg, std::vector<std::si
   else
     for (int i = 0; i < cfg.score_points; ++i) sample.push_back(rng.below(P.size()));
 
+  // With an expected normal and point normals, hypotheses are drawn only from points whose normal already
+  // agrees: a floor that fills 10% of the view is then found as easily as one that fills 90%.
+  std::vector<std::size_t> pool;
+  if (check_tilt && cloud.normals.size() == P.size()) {
+    for (std::size_t i = 0; i < P.size(); ++i)
+      if (std::abs(cloud.normals[i].dot(expected)) >= cos_tilt) pool.push_back(i);
+    if (pool.size() < 3) {
+      out.reason = "no point with a normal within max_tilt_deg of the expected normal";
+      return out;
+    }
+  }
+  auto draw = [&]() -> const Eigen::Vector3d& {
+    return pool.empty() ? P[rng.below(P.size())] : P[pool[rng.below(pool.size())]];
+  };
+
   PlaneModel best{Eigen::Vector3d::UnitZ(), 0};
   double best_cost = std::numeric_limits<double>::infinity();
   int best_inl = 0;
   long needed = cfg.max_iterations;
   for (int it = 0; it < cfg.max_iterations && it < needed; ++it) {
-    const auto& a = P[rng.below(P.size())];
-    const auto& b = P[rng.below(P.size())];
-    const auto& c = P[rng.below(P.size())];
+    const auto& a = draw();
+    const auto& b = draw();
+    const auto& c = draw();
     Eigen::Vector3d n = (b - a).cross(c - a);
     const double len = n.norm();
     if (len < 1e-9) continue;

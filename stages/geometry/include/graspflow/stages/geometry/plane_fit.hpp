@@ -1,7 +1,8 @@
 // Plane fit: 3-point RANSAC (MSAC score on a fixed random sample, adaptive stop) and a least-squares
 // (PCA) refit on the inliers, re-selected once. The normal is oriented towards a viewpoint (the camera) or
 // up (+z). Optional: inlier normals must agree within normal_angle_deg (when the cloud has normals), and
-// the plane normal within max_tilt_deg of expected_normal (e.g. [0,0,1] for a floor or a shelf top).
+// the plane normal within max_tilt_deg of expected_normal (e.g. [0,0,1] for a floor or a shelf top); with
+// both an expected normal and point normals, the 3-point samples come only from points whose normal agrees.
 #pragma once
 
 #include <cstdint>
