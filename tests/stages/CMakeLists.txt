@@ -13,7 +13,7 @@ graspflow_test(test_verify SOURCES test_verify.cpp LIBS graspflow_stages_vision)
 
 # ---- geometry (stages/geometry, plugins/geometry): owner "geometry" ----------------------------------------
 # geometry_synth.hpp renders analytic depth scenes (floor, boxes, cylinders) for these tests.
-graspflow_test(test_cylinder_fit SOURCES test_cylinder_fit.cpp LIBS graspflow_stages_geometry ${PCL_LIBRARIES})
+graspflow_test(test_cylinder_fit SOURCES test_cylinder_fit.cpp LIBS graspflow_stages_geometry graspflow_stages_sim ${PCL_LIBRARIES})
 graspflow_test(test_back_project SOURCES test_back_project.cpp LIBS graspflow_stages_geometry)
 graspflow_test(test_centroid SOURCES test_centroid.cpp LIBS graspflow_stages_geometry)
 graspflow_test(test_normals SOURCES test_normals.cpp LIBS graspflow_stages_geometry)

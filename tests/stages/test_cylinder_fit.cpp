@@ -15,6 +15,7 @@
 #include "graspflow/stages/geometry/cylinder_fit.hpp"
 #include "graspflow/stages/geometry/normals.hpp"
 #include "graspflow/stages/geometry/plane_fit.hpp"
+#include "graspflow/stages/sim/simulator.hpp"
 
 using namespace gf;
 using namespace gf::geometry;
@@ -135,6 +136,50 @@ TEST(CylinderFit, LyingWithDepthNoise) {
       EXPECT_LE(s.yaw_max, 0.4) << "sigma " << sigma;
     }
   }
+}
+
+// The simulator's Kinect model (axial sigma(z) = 1.2 mm + 1.9 mm/m^2 (z - 0.4)^2, depth missing at grazing
+// angles and object borders): 50 random yaws from 0.5-1 m, the lying constraint, normals over 4 px.
+TEST(CylinderFit, LyingWithSimulatorKinectNoise) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> yaw(-90, 90), h(0.5, 1.0), off(-0.05, 0.05);
+  CloudConfig pc;
+  pc.normals.normal_step_px = 4;
+  CylinderConfig cc = lying_config();
+  cc.normal_angle_deg = 40;
+  cc.distance_threshold_m = 0.01;
+  double yaw_mean = 0, yaw_max = 0, c_mean = 0, c_max = 0, r_max = 0;
+  int valid = 0;
+  const int n = 50;
+  for (int i = 0; i < n; ++i) {
+    sim::World w;
+    sim::Object o;
+    o.id = "cyl";
+    o.yaw_deg = yaw(rng);
+    o.position = {0.3, -0.2, 0.04};
+    w.objects.push_back(o);
+    sim::Simulator simulator(w, 100 + unsigned(i));
+    const Eigen::Vector3d eye(0.3 + off(rng), -0.2 + off(rng), h(rng));
+    const auto T = synth::look_at(eye, o.position, Eigen::Vector3d::UnitX());
+    const sim::Frame f = simulator.render(T, 0);
+    const Cylinder c =
+        fit_cylinder(masked_cloud(f.depth, simulator.camera(), sim::object_mask(f.object_ids, 0), T, pc), cc);
+    valid += c.valid;
+    const double ye = yaw_error_deg(c.yaw_deg, o.yaw_deg), ce = (c.center - o.position).norm();
+    yaw_mean += ye / n;
+    yaw_max = std::max(yaw_max, ye);
+    c_mean += ce / n;
+    c_max = std::max(c_max, ce);
+    r_max = std::max(r_max, std::abs(c.radius_m - 0.04));
+  }
+  std::printf(
+      "simulator kinect noise: valid %d/%d, yaw error mean %.4f max %.4f deg, centre error mean %.2f max "
+      "%.2f mm, radius error max %.2f mm\n",
+      valid, n, yaw_mean, yaw_max, c_mean * 1e3, c_max * 1e3, r_max * 1e3);
+  EXPECT_EQ(valid, n);
+  EXPECT_LE(c_max, 0.01);
+  EXPECT_LE(yaw_mean, 0.1);  // the noise-free targets hold under the Kinect model too
+  EXPECT_LE(yaw_max, 0.3);
 }
 
 // A standing cylinder seen obliquely: the free fit finds a vertical axis and the right radius.
