@@ -163,3 +163,35 @@ TEST(Cluster, TabletopGraphOnPclTableScene) {
   });
   EXPECT_EQ(frames, 1);
 }
+
+// Every geometry stage's contract: defaults inside their ranges, a doc per port and param, a unit suffix on
+// params that have a unit, and a stage constructed from its defaults.
+TEST(Cluster, GeometryPluginContracts) {
+  Registry reg;
+  PluginLoader loader(reg);
+  loader.add_search_path(GF_BINARY_DIR "/plugins");
+  const LoadedPlugin& p = loader.load("geometry");
+  const std::vector<std::string> expected = {"back_project",    "centroid",     "masked_cloud",
+                                             "cylinder_ransac", "plane_ransac", "plane_contour",
+                                             "cluster"};
+  for (const auto& name : expected) {
+    const StageEntry* e = reg.find(name);
+    ASSERT_NE(e, nullptr) << name;
+    EXPECT_EQ(e->plugin, "geometry");
+    EXPECT_FALSE(e->contract.doc.empty()) << name;
+    for (const auto& port : e->contract.inputs) EXPECT_FALSE(port.doc.empty()) << name << "." << port.name;
+    for (const auto& port : e->contract.outputs) EXPECT_FALSE(port.doc.empty()) << name << "." << port.name;
+    for (const auto& spec : e->contract.params) {
+      EXPECT_EQ(spec.check(spec.default_value), "") << name << "." << spec.name;
+      EXPECT_FALSE(spec.doc.empty()) << name << "." << spec.name;
+      if (!spec.unit.empty()) {
+        const std::string suffix = "_" + spec.unit;
+        EXPECT_TRUE(spec.name.size() > suffix.size() &&
+                    spec.name.compare(spec.name.size() - suffix.size(), suffix.size(), suffix) == 0)
+            << name << "." << spec.name << " has unit " << spec.unit;
+      }
+    }
+    EXPECT_NE(e->factory(Params(e->contract, Json::object())), nullptr) << name;
+  }
+  EXPECT_EQ(p.stages.size(), expected.size());
+}

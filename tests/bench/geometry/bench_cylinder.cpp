@@ -121,6 +121,20 @@ int main() {
     std::printf("pcl run %d: %.1f ms, %zu inliers\n", i, t_pcl.back(), inliers.indices.size());
   }
   const double pcl_ms = *std::min_element(t_pcl.begin(), t_pcl.end());
+
+  // The mission's view: the same cylinder from 0.75 m (640x480, about 9,000 masked pixels): masked cloud
+  // with normals + lying fit, median of 200 runs (DESIGN.md: sub-millisecond per fit).
+  const auto T75 = synth::look_at({0.02, 0.01, 0.75}, cyl.center, Eigen::Vector3d::UnitX());
+  const synth::Render r75 = synth::render(scene, cam, T75);
+  const cv::Mat mask75 = r75.mask(10);
+  std::vector<double> t_view;
+  Cylinder c_view;
+  for (int i = 0; i < 200; ++i) {
+    const auto t0 = Clock::now();
+    c_view = geometry::fit_cylinder(geometry::masked_cloud(r75.depth, cam, mask75, T75, pc), lying_cfg);
+    t_view.push_back(ms_since(t0));
+  }
+  std::sort(t_view.begin(), t_view.end());
   const double ours_ms = t_lying[0], free_ms = t_free[0];
   nlohmann::json fig{{"masked_points", cloud->size()},
                      {"cylinder_vs_pcl_speedup", pcl_ms / ours_ms},
@@ -136,7 +150,11 @@ int main() {
                      {"cylinder_radius_m", c_lying.radius_m},
                      {"cylinder_free_radius_m", c_free.radius_m},
                      {"pcl_cylinder_radius_m", pcl_radius},
-                     {"cylinder_points_fitted", c_lying.candidates}};
+                     {"cylinder_points_fitted", c_lying.candidates},
+                     {"cylinder_view075_ms_p50", t_view[t_view.size() / 2]},
+                     {"cylinder_view075_ms_p90", t_view[t_view.size() * 9 / 10]},
+                     {"cylinder_view075_yaw_err_deg", yaw_err(c_view.yaw_deg, yaw_true)},
+                     {"cylinder_view075_points", c_view.candidates}};
   gf::bench::write_figures("bench_cylinder", fig);
   return 0;
 }
