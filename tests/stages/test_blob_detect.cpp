@@ -303,3 +303,35 @@ TEST(DetectionGraphs, BlueGraphFindsTheBoxAndItsYaw) {
   EXPECT_TRUE(f.output("verdict").get<gf::Verdict>().ok) << f.output("verdict").get<gf::Verdict>().reason;
   EXPECT_NEAR(f.output("yaw_deg").get<double>(), 30, 1.0);  // image yaw (no camera): +x toward +y
 }
+
+// The adapters' contracts reach validation: an out-of-range hue and a misspelt param are reported with the
+// node and the valid range / names; a wrong-typed input (a depth image into hsv_threshold) fails the frame
+// with a message naming both types.
+TEST(DetectionGraphs, BadParamsAndInputsAreReportedWithContext) {
+  gf::ensure_port_types_registered();
+  gf::Registry registry;
+  gf::PluginLoader loader(registry);
+  loader.add_search_path(GF_BINARY_DIR "/plugins");
+  const std::string file = GF_SOURCE_DIR "/examples/graphs/red_toy.json";
+  try {
+    gf::Graph::load(file, loader, {"red.hue=[0,200]", "blobs.merge_distance=3"});
+    FAIL() << "expected a ValidationError";
+  } catch (const gf::ValidationError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("red"), std::string::npos) << what;
+    EXPECT_NE(what.find("hue"), std::string::npos) << what;
+    EXPECT_NE(what.find("merge_distance_px"), std::string::npos) << what;  // the suggestion
+    EXPECT_EQ(e.diagnostics().size(), 2u) << what;
+  }
+  gf::Graph g = gf::Graph::load(file, loader);
+  cv::Mat depth(480, 640, CV_32FC1, cv::Scalar(1.0f));
+  EXPECT_THROW(g.run({{"rgb", gf::Packet::make(gf::DepthImage{depth}, 5)}}, 5), std::exception);
+  cv::Mat grey(480, 640, CV_8UC1, cv::Scalar(0));
+  try {
+    g.run({{"rgb", gf::Packet::make(gf::RgbImage{grey}, 6)}}, 6);
+    FAIL() << "expected a StageError";
+  } catch (const gf::StageError& e) {
+    EXPECT_EQ(e.node(), "red");
+    EXPECT_NE(std::string(e.what()).find("CV_8UC3"), std::string::npos) << e.what();
+  }
+}
