@@ -41,16 +41,18 @@ cv::Mat support_mask(const cv::Mat& depth, const Camera& cam, const Eigen::Isome
   // n.(R z ray + t) + d = z (n_c . ray) + (n.t + d), with ray = ((u-cx)/fx, (v-cy)/fy, 1).
   const Eigen::Vector3d nc = T.rotation().transpose() * n;
   const double e = n.dot(T.translation()) + d;
-  std::vector<double> au(std::size_t(depth.cols));
-  for (int u = 0; u < depth.cols; ++u) au[std::size_t(u)] = nc.x() * (u - cam.cx) / cam.fx;
+  // Float and branch-free: NaN depth fails the comparison by itself.
+  std::vector<float> au(std::size_t(depth.cols));
+  for (int u = 0; u < depth.cols; ++u) au[std::size_t(u)] = float(nc.x() * (u - cam.cx) / cam.fx);
+  const float ef = float(e), tf = float(tol);
   cv::Mat m(depth.size(), CV_8UC1);
   for (int v = 0; v < depth.rows; ++v) {
     const float* z = depth.ptr<float>(v);
     uchar* out = m.ptr<uchar>(v);
-    const double bv = nc.y() * (v - cam.cy) / cam.fy + nc.z();
+    const float bv = float(nc.y() * (v - cam.cy) / cam.fy + nc.z());
     for (int u = 0; u < depth.cols; ++u) {
-      const double s = z[u] * (au[std::size_t(u)] + bv) + e;
-      out[u] = (std::isfinite(z[u]) && z[u] > 0 && std::abs(s) <= tol) ? 255 : 0;
+      const float sd = z[u] * (au[std::size_t(u)] + bv) + ef;
+      out[u] = (z[u] > 0.0f && std::abs(sd) <= tf) ? 255 : 0;
     }
   }
   return m;
@@ -60,7 +62,20 @@ PlaneEdge plane_contour(const cv::Mat& depth, const Blob& blob, const Camera& ca
                         const Plane* plane, const PlaneContourConfig& cfg, const WorldPoint* object) {
   require_type(depth, CV_32FC1, "depth image");
   PlaneEdge out;
-  const cv::Mat object_mask = blob_mask(blob, depth.size());
+  // The object's pixels, in its box grown by the ring (no full-size mask).
+  const cv::Rect img(0, 0, depth.cols, depth.rows);
+  const cv::Rect obox = blob.contour.empty() ? blob.bbox : cv::boundingRect(blob.contour);
+  const int r = cfg.ring_px;
+  const cv::Rect roi =
+      cv::Rect(obox.x - r - 1, obox.y - r - 1, obox.width + 2 * r + 2, obox.height + 2 * r + 2) & img;
+  if (roi.area() == 0) {
+    out.reason = "the object's blob lies outside the image";
+    return out;
+  }
+  Blob local = blob;
+  for (auto& p : local.contour) p -= roi.tl();
+  local.bbox -= roi.tl();
+  const cv::Mat object_mask = blob_mask(local, roi.size());
 
   // The object's position.
   Eigen::Vector3d O;
@@ -85,14 +100,12 @@ PlaneEdge plane_contour(const cv::Mat& depth, const Blob& blob, const Camera& ca
     d = -*cfg.support_height_m;
   } else {
     cv::Mat outer, inner;
-    const int r = cfg.ring_px;
     cv::dilate(object_mask, outer, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * r + 1, 2 * r + 1}));
     cv::dilate(object_mask, inner, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
     std::vector<double> heights;
-    const cv::Rect roi = cv::boundingRect(outer);
     for (int v = roi.y; v < roi.y + roi.height; ++v)
       for (int u = roi.x; u < roi.x + roi.width; ++u) {
-        if (!outer.at<uchar>(v, u) || inner.at<uchar>(v, u)) continue;
+        if (!outer.at<uchar>(v - roi.y, u - roi.x) || inner.at<uchar>(v - roi.y, u - roi.x)) continue;
         const float z = depth.at<float>(v, u);
         if (std::isfinite(z) && z > 0) heights.push_back((T * pixel_to_camera(u, v, z, cam)).z());
       }
@@ -108,10 +121,10 @@ PlaneEdge plane_contour(const cv::Mat& depth, const Blob& blob, const Camera& ca
 
   // 2. The support mask, with the object in it.
   cv::Mat mask = support_mask(depth, cam, T, n, d, cfg.height_tolerance_m);
-  mask.setTo(255, object_mask);
+  mask(roi).setTo(255, object_mask);
   if (cfg.cleanup_px > 0) {
     const int k = 2 * cfg.cleanup_px + 1;
-    const cv::Mat se = cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k});
+    const cv::Mat se = cv::getStructuringElement(cv::MORPH_RECT, {k, k});  // separable: fast
     cv::morphologyEx(mask, mask, cv::MORPH_OPEN, se);
     cv::morphologyEx(mask, mask, cv::MORPH_CLOSE, se);
   }
