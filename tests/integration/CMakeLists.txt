@@ -9,3 +9,14 @@ target_link_libraries(graspflow_test_scenes PUBLIC graspflow_core graspflow_type
                                                    nlohmann_json::nlohmann_json)
 target_compile_definitions(graspflow_test_scenes PRIVATE GF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                          GF_BINARY_DIR="${PROJECT_BINARY_DIR}")
+
+set(GF_INTEGRATION_TESTS test_graphs test_bad_input)
+foreach(t ${GF_INTEGRATION_TESTS})
+  graspflow_test(${t} SOURCES ${t}.cpp LIBS graspflow_test_scenes opencv_imgproc LABELS integration)
+  add_dependencies(${t} graspflow graspflow_vision graspflow_geometry graspflow_grasp)
+  foreach(p io sim)
+    if(TARGET graspflow_${p})
+      add_dependencies(${t} graspflow_${p})
+    endif()
+  endforeach()
+endforeach()

@@ -1,0 +1,138 @@
+// Every graph file shipped in graphs/ and examples/graphs/ validates (through the library and through
+// `graspflow validate`) and runs: graphs with a source node stream their first frames, the others run
+// embedded on a simulated frame with inputs chosen by port type. The grasp graphs are then checked on the
+// built-in worlds: two lying cylinders (top grasp) and the shelf (side grasp near the edge, refused past
+// d_max).
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+
+#include "scenes.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> shipped_graphs() {
+  std::vector<std::string> files;
+  for (const char* dir : {"graphs", "examples/graphs"}) {
+    const fs::path p = fs::path(GF_SOURCE_DIR) / dir;
+    if (!fs::exists(p)) continue;
+    for (const auto& e : fs::directory_iterator(p))
+      if (e.path().extension() == ".json") files.push_back(fs::relative(e.path(), GF_SOURCE_DIR).string());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+std::string run_command(const std::string& cmd, int& status) {
+  std::string out;
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return "popen failed";
+  std::array<char, 4096> buf;
+  while (fgets(buf.data(), int(buf.size()), p)) out += buf.data();
+  status = pclose(p);
+  return out;
+}
+
+// A frame of the two-cylinder world seen from 0.9 m above the first cylinder.
+const gf::sim::Frame& sample_frame(gf::Camera& cam) {
+  static gf::sim::Simulator sim(gf::sim::builtin_world("two_cylinders"), 1);
+  static const gf::sim::Frame f = sim.render(
+      gf::testing::look_down(sim.world().objects[0].position + Eigen::Vector3d(0, 0, 0.9), 0), 1'000'000'000);
+  cam = sim.camera();
+  return f;
+}
+
+TEST(ShippedGraphs, ThereAreGraphsToCheck) {
+  const auto files = shipped_graphs();
+  for (const char* must : {"graphs/detect.json", "graphs/top_grasp.json", "graphs/side_grasp.json"})
+    EXPECT_NE(std::find(files.begin(), files.end(), must), files.end()) << must;
+}
+
+TEST(ShippedGraphs, EveryGraphValidatesWithTheCli) {
+  for (const auto& file : shipped_graphs()) {
+    int status = 0;
+    const std::string out = run_command(std::string(GF_BINARY_DIR "/bin/graspflow validate --plugin-path ") +
+                                            GF_BINARY_DIR "/plugins " + GF_SOURCE_DIR "/" + file,
+                                        status);
+    EXPECT_EQ(status, 0) << file << ":\n" << out;
+    EXPECT_NE(out.find(": ok"), std::string::npos) << file << ":\n" << out;
+  }
+}
+
+TEST(ShippedGraphs, EveryGraphRuns) {
+  gf::Camera cam;
+  const gf::sim::Frame& f = sample_frame(cam);
+  const auto by_type = gf::testing::graph_inputs(f, cam);
+  const std::map<std::string, std::string> input_of_type = {
+      {"rgb_image", "rgb"}, {"depth_image", "depth"}, {"camera", "camera"}, {"pose", "pose"}};
+  for (const auto& file : shipped_graphs()) {
+    SCOPED_TRACE(file);
+    gf::Graph g = gf::testing::load_graph(file);
+    if (g.has_source()) {
+      gf::StreamOptions so;
+      std::atomic<bool> stop{false};
+      so.cancel = &stop;
+      int frames = 0;
+      g.stream(so, [&](const gf::Frame& fr) {
+        ++frames;
+        for (std::size_t i = 0; i < fr.outputs.size(); ++i)
+          EXPECT_FALSE(fr.outputs[i].empty()) << "output " << (*fr.names)[i] << " is empty";
+        if (frames >= 3) stop = true;
+      });
+      EXPECT_GE(frames, 1);
+      continue;
+    }
+    std::map<std::string, gf::Packet> in;
+    for (const auto& [name, type] : g.spec().inputs) {
+      auto it = input_of_type.find(type);
+      ASSERT_NE(it, input_of_type.end()) << "no test input for type " << type;
+      in[name] = by_type.at(it->second);
+    }
+    const gf::Frame out = g.run(in, f.rgb_ts_ns);
+    for (const auto& name : g.output_names()) EXPECT_TRUE(out.has(name) && !out.output(name).empty()) << name;
+  }
+}
+
+TEST(ShippedGraphs, TopGraspOnTheTwoCylinderWorld) {
+  gf::Camera cam;
+  const gf::sim::Frame& f = sample_frame(cam);
+  gf::Graph g = gf::testing::load_graph("graphs/top_grasp.json");
+  const gf::Frame out = g.run(gf::testing::graph_inputs(f, cam), f.rgb_ts_ns);
+  const auto& grasp = out.output("grasp").get<gf::Grasp>();
+  ASSERT_EQ(grasp.mode, gf::Grasp::Top) << grasp.reason;
+  const auto& o = gf::sim::builtin_world("two_cylinders").objects[0];
+  EXPECT_LT((grasp.point - o.position).norm(), 0.01);
+  double dyaw = std::fmod(std::abs(grasp.yaw_deg - o.yaw_deg), 180.0);
+  EXPECT_LT(std::min(dyaw, 180 - dyaw), 0.5);
+}
+
+TEST(ShippedGraphs, SideGraspOnTheShelfWorld) {
+  gf::sim::Simulator sim(gf::sim::builtin_world("shelf"), 1);
+  gf::Graph g = gf::testing::load_graph("graphs/side_grasp.json");
+  for (const auto& o : sim.world().objects) {
+    SCOPED_TRACE(o.id);
+    const auto f =
+        sim.render(gf::testing::look_down(o.position + Eigen::Vector3d(0, 0, 0.8), 0), 1'000'000'000);
+    const gf::Frame out = g.run(gf::testing::graph_inputs(f, sim.camera()), f.rgb_ts_ns);
+    const auto& grasp = out.output("grasp").get<gf::Grasp>();
+    const auto& edge = out.output("plane_edge").get<gf::PlaneEdge>();
+    const double d = gf::sim::distance_to_shelf_edge(sim.world().shelves[0], o.position);
+    EXPECT_EQ(out.output("class").get<gf::BlobClass>().kind, gf::BlobClass::Standing);
+    if (d <= 0.15) {
+      ASSERT_EQ(grasp.mode, gf::Grasp::Side) << grasp.reason;
+      EXPECT_LT((grasp.point - o.position).norm(), 0.01);
+      // The approach stands 0.7 m out from the edge at the grasp height.
+      EXPECT_NEAR((grasp.approach.translation() - edge.edge_point).head<2>().norm(), 0.7, 0.01);
+      EXPECT_NEAR(grasp.approach.translation().z(), grasp.point.z(), 1e-9);
+    } else {
+      EXPECT_EQ(grasp.mode, gf::Grasp::None);
+      EXPECT_NE(grasp.reason.find("infeasible"), std::string::npos) << grasp.reason;
+    }
+  }
+}
+
+}  // namespace
