@@ -6,3 +6,9 @@ graspflow_test(test_sim_noise SOURCES test_noise.cpp LIBS graspflow_stages_sim o
 if(GRASPFLOW_BUILD_BENCH)
   graspflow_bench(bench_sim SOURCES bench_sim.cpp LIBS graspflow_stages_sim nlohmann_json::nlohmann_json)
 endif()
+graspflow_test(test_sim_stream SOURCES test_sim_stream.cpp
+               LIBS graspflow_core graspflow_types graspflow_stages_sim opencv_imgcodecs nlohmann_json::nlohmann_json)
+add_dependencies(test_sim_stream graspflow graspflow_sim)
+if(TARGET graspflow_io)
+  add_dependencies(test_sim_stream graspflow_io)
+endif()
