@@ -30,6 +30,29 @@ gf::Blobs rect(cv::Point2d c, double len, double wid, double angle_deg) {
   return gf::vision::blob_detect(m);
 }
 
+// The outline of a cylinder seen through a camera: the convex hull of its projected surface points (the
+// projection of a convex body is convex), filled with sub-pixel accuracy.
+gf::Blobs cylinder_blobs(const Eigen::Vector3d& centre, double yaw_rad, double radius, double length,
+                         const gf::Camera& cam, const gf::Pose& pose) {
+  const Eigen::Vector3d u(std::cos(yaw_rad), std::sin(yaw_rad), 0),
+      v(-std::sin(yaw_rad), std::cos(yaw_rad), 0), w(0, 0, 1);
+  const Eigen::Isometry3d T_cw = pose.T_world_camera.inverse();
+  std::vector<cv::Point2f> px;
+  for (int i = 0; i <= 100; ++i)
+    for (int k = 0; k < 180; ++k) {
+      const double s = length * (i / 100.0 - 0.5), phi = 2 * M_PI * k / 180;
+      const Eigen::Vector3d p = T_cw * (centre + s * u + radius * (std::cos(phi) * v + std::sin(phi) * w));
+      px.emplace_back(float(cam.fx * p.x() / p.z() + cam.cx), float(cam.fy * p.y() / p.z() + cam.cy));
+    }
+  std::vector<cv::Point2f> hull;
+  cv::convexHull(px, hull);
+  std::vector<cv::Point> poly;
+  for (const auto& p : hull) poly.emplace_back(int(std::lround(p.x * 256)), int(std::lround(p.y * 256)));
+  cv::Mat m(cam.height, cam.width, CV_8UC1, cv::Scalar(0));
+  cv::fillConvexPoly(m, poly, 255, cv::LINE_8, 8);
+  return gf::vision::blob_detect(m);
+}
+
 double axis_error_deg(double a, double b) {
   return std::abs(gf::vision::fold_axis_deg(a - b));
 }
@@ -92,6 +115,41 @@ TEST(ContourAxis, WorldYawThroughACameraLookingDown) {
   }
   std::cout << "contour_axis world yaw (camera 1 m above, looking down): mean error " << sum / n
             << " deg, max " << worst << " deg\n";
+  EXPECT_LE(sum / n, 1.0);
+  EXPECT_LE(worst, 1.0);
+}
+
+// A camera 1 m above the floor, tilted 35 degrees from looking straight down, and the true outline of a
+// lying cylinder (8 cm x 20 cm): perspective turns the outline into a trapezoid, whose axis of symmetry
+// is still the image of the cylinder axis.
+TEST(ContourAxis, WorldYawThroughATiltedCamera) {
+  gf::Camera cam;
+  gf::Pose pose;
+  Eigen::Matrix3d nadir;
+  nadir << 1, 0, 0, 0, -1, 0, 0, 0, -1;  // camera x = world x, camera y = world -y, camera z = world -z
+  const double tilt = 35 * M_PI / 180;
+  pose.T_world_camera.linear() = nadir * Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  pose.T_world_camera.translation() = Eigen::Vector3d(0, 0, 1.0);
+  const Eigen::Vector3d optical = pose.T_world_camera.linear().col(2);
+  const Eigen::Vector3d aim = Eigen::Vector3d(0, 0, 1.0) + optical * ((0.04 - 1.0) / optical.z());
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> yaw(-M_PI / 2, M_PI / 2), off(-0.15, 0.15);
+  double sum = 0, worst = 0, centre_worst = 0;
+  const int n = 50;
+  for (int k = 0; k < n; ++k) {
+    const double truth = yaw(rng);
+    const Eigen::Vector3d c = aim + Eigen::Vector3d(off(rng), off(rng), 0);
+    const gf::Blobs b = cylinder_blobs(c, truth, 0.04, 0.20, cam, pose);
+    ASSERT_EQ(b.items.size(), 1u);
+    ASSERT_FALSE(b.items[0].touches_border);
+    const auto r = contour_axis(b, AxisConfig{}, &cam, &pose);
+    ASSERT_TRUE(r.cylinder.valid) << r.cylinder.reason;
+    const double e = axis_error_deg(r.yaw_deg, truth * 180 / M_PI);
+    sum += e, worst = std::max(worst, e);
+    centre_worst = std::max(centre_worst, (r.cylinder.center - c).head<2>().norm());
+  }
+  std::cout << "contour_axis world yaw, camera tilted 35 deg: mean error " << sum / n << " deg, max " << worst
+            << " deg; silhouette centre off the axis centre by up to " << centre_worst * 100 << " cm\n";
   EXPECT_LE(sum / n, 1.0);
   EXPECT_LE(worst, 1.0);
 }

@@ -10,6 +10,10 @@
 // the axis of an 8 cm cylinder lying on a floor at z = 0). The axis is the direction between the two end
 // points, the yaw its atan2(y, x) folded into (-90, 90]; centre, length and radius are the silhouette's
 // (centroid point, major extent, half the minor extent, projected on that plane), approximate by nature.
+// Measured (tests/stages/test_contour_axis.cpp, true cylinder outlines): 0.06 deg mean, 0.19 deg max with a
+// camera 1 m up looking straight down or tilted 35 degrees. Projecting the whole outline onto the plane and
+// taking its moments there was tried and is worse under tilt (1.4 deg mean, 3.0 deg max): the caps shear
+// the projected outline into a parallelogram, whose principal axis leaves its long edges.
 // Rays that miss the plane (parallel or behind the camera) are refused with a reason.
 #pragma once
 
