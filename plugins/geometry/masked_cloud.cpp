@@ -4,7 +4,6 @@
 #include <tuple>
 
 #include "graspflow/stages/geometry/normals.hpp"
-#include "graspflow/stages/geometry/pinhole.hpp"
 
 #include "common.hpp"
 
@@ -46,7 +45,8 @@ class MaskedCloudNode final : public Stage {
 
   void process(Context& ctx) override {
     const cv::Mat& depth = ctx.input<DepthImage>(kDepth).mat;
-    cv::Mat mask;
+    const Camera& cam = ctx.input<Camera>(kCamera);
+    const auto T = geometry_plugin::pose_or_identity(ctx, kPose);
     if (ctx.has(kBlobs)) {
       const Blobs& blobs = ctx.input<Blobs>(kBlobs);
       if (index_ >= int(blobs.items.size())) {
@@ -56,12 +56,11 @@ class MaskedCloudNode final : public Stage {
         ctx.output(kPoints, std::move(empty));
         return;
       }
-      mask = geometry::blob_mask(blobs.items[std::size_t(index_)], depth.size());
-    } else if (ctx.has(kMask)) {
-      mask = ctx.input<Mask>(kMask).mat;
+      ctx.output(kPoints, geometry::masked_cloud(depth, cam, blobs.items[std::size_t(index_)], T, cfg_));
+    } else {
+      const cv::Mat mask = ctx.has(kMask) ? ctx.input<Mask>(kMask).mat : cv::Mat();
+      ctx.output(kPoints, geometry::masked_cloud(depth, cam, mask, T, cfg_));
     }
-    ctx.output(kPoints, geometry::masked_cloud(depth, ctx.input<Camera>(kCamera), mask,
-                                               geometry_plugin::pose_or_identity(ctx, kPose), cfg_));
   }
 
  private:

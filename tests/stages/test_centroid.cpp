@@ -5,6 +5,7 @@
 
 #include "geometry_synth.hpp"
 #include "graspflow/stages/geometry/back_project.hpp"
+#include "graspflow/stages/geometry/pinhole.hpp"
 
 using namespace gf;
 using namespace gf::geometry;
@@ -43,6 +44,10 @@ TEST(Centroid, VisibleSurfaceSitsAboveTheAxis) {
   blobs.items.push_back(synth::blob_of(r.mask(10)));
   const WorldPoint c = centroid(blobs, 0, r.depth, cam, T);
   ASSERT_TRUE(c.valid) << c.reason;
+  // The blob path (the blob's box only) equals the image-sized mask path.
+  const WorldPoint m = centroid(blob_mask(blobs.items[0], r.depth.size()), r.depth, cam, T);
+  EXPECT_EQ(m.support, c.support);
+  EXPECT_LE((m.p - c.p).norm(), 1e-12);
   EXPECT_NEAR(c.p.x(), 0, 0.002);
   EXPECT_NEAR(c.p.y(), 0, 0.002);
   const double offset = c.p.z() - cyl.center.z();

@@ -167,6 +167,12 @@ TEST(Normals, StridePassThroughOrientation) {
   const Points cyl = masked_cloud(r.depth, cam, r.mask(10), T);
   for (std::size_t i = 0; i < cyl.xyz.size(); ++i)
     ASSERT_GT(cyl.normals[i].dot(T.translation() - cyl.xyz[i]), 0);
+  // The blob path (mask drawn in the blob's box only) selects the same pixels as the image-sized mask.
+  const Blob blob = synth::blob_of(r.mask(10));
+  const Points via_blob = masked_cloud(r.depth, cam, blob, T);
+  const Points via_mask = masked_cloud(r.depth, cam, blob_mask(blob, r.depth.size()), T);
+  ASSERT_EQ(via_blob.xyz.size(), via_mask.xyz.size());
+  for (std::size_t i = 0; i < via_blob.xyz.size(); ++i) ASSERT_EQ(via_blob.xyz[i], via_mask.xyz[i]);
   const Points via_xyz = masked_cloud(organized_cloud(r.depth, cam), r.mask(10), T);
   ASSERT_EQ(via_xyz.xyz.size(), cyl.xyz.size());
   for (std::size_t i = 0; i < cyl.xyz.size(); ++i) {

@@ -75,7 +75,18 @@ WorldPoint centroid(const Blobs& blobs, int index, const cv::Mat& depth, const C
     return out;
   }
   require_type(depth, CV_32FC1, "depth image");
-  return centroid(blob_mask(blobs.items[std::size_t(index)], depth.size()), depth, cam, T_world_camera, cfg);
+  cv::Rect roi;
+  const cv::Mat m = blob_mask_roi(blobs.items[std::size_t(index)], depth.size(), roi);
+  if (m.empty()) {
+    WorldPoint out;
+    out.reason = "the blob lies outside the image";
+    return out;
+  }
+  // The blob's box of the depth image (no image-sized mask); the principal point moves with it.
+  Camera sub = cam;
+  sub.cx -= roi.x;
+  sub.cy -= roi.y;
+  return centroid(m, depth(roi), sub, T_world_camera, cfg);
 }
 
 }  // namespace gf::geometry

@@ -77,18 +77,21 @@ bool normal_at(const Grid& g, int u, int v, const Eigen::Vector3f& c, const Norm
   return true;
 }
 
+// `mask` covers the image rectangle at `offset` with its own size (the whole image when offset is 0 and
+// the sizes agree); empty = every pixel.
 template <class Grid>
-Points cloud_of(const Grid& g, const cv::Mat& mask, const Eigen::Isometry3d& T_world_camera,
+Points cloud_of(const Grid& g, const cv::Mat& mask, cv::Point offset, const Eigen::Isometry3d& T_world_camera,
                 const CloudConfig& cfg) {
   if (!mask.empty()) {
     require_type(mask, CV_8UC1, "mask");
-    if (mask.cols != g.cols() || mask.rows != g.rows())
+    if (offset == cv::Point() && (mask.cols != g.cols() || mask.rows != g.rows()))
       throw std::invalid_argument("mask and depth image differ in size");
   }
   if (cfg.stride_px < 1 || cfg.normals.normal_step_px < 1)
     throw std::invalid_argument("stride_px and normal_step_px must be >= 1");
   Points out;
-  const cv::Rect roi = mask.empty() ? cv::Rect(0, 0, g.cols(), g.rows()) : cv::boundingRect(mask);
+  const cv::Rect roi = mask.empty() ? cv::Rect(0, 0, g.cols(), g.rows())
+                                    : (cv::boundingRect(mask) + offset) & cv::Rect(0, 0, g.cols(), g.rows());
   if (roi.area() == 0) {
     out.reason = "empty mask";
     return out;
@@ -99,7 +102,7 @@ Points cloud_of(const Grid& g, const cv::Mat& mask, const Eigen::Isometry3d& T_w
   // Count first so the output is allocated once, at its size (fresh pages are expensive).
   std::size_t selected = 0;
   for (int v = v0; v < v_end; v += s) {
-    const uchar* m = mask.empty() ? nullptr : mask.ptr<uchar>(v);
+    const uchar* m = mask.empty() ? nullptr : mask.ptr<uchar>(v - offset.y) - offset.x;
     for (int u = u0; u < u_end; u += s) selected += !m || m[u];
   }
   out.xyz.reserve(selected);
@@ -108,7 +111,7 @@ Points cloud_of(const Grid& g, const cv::Mat& mask, const Eigen::Isometry3d& T_w
   const Eigen::Vector3d t = T_world_camera.translation();
   const float zmin = float(cfg.z_min_m), zmax = float(std::min(cfg.z_max_m, 1e30));
   for (int v = v0; v < v_end; v += s) {
-    const uchar* m = mask.empty() ? nullptr : mask.ptr<uchar>(v);
+    const uchar* m = mask.empty() ? nullptr : mask.ptr<uchar>(v - offset.y) - offset.x;
     for (int u = u0; u < u_end; u += s) {
       if (m && !m[u]) continue;
       Eigen::Vector3f p, n;
@@ -140,13 +143,26 @@ bool organized_normal(const cv::Mat& xyz, int u, int v, const NormalConfig& cfg,
 Points masked_cloud(const cv::Mat& xyz, const cv::Mat& mask, const Eigen::Isometry3d& T_world_camera,
                     const CloudConfig& cfg) {
   require_type(xyz, CV_32FC3, "organized cloud");
-  return cloud_of(CloudGrid{xyz}, mask, T_world_camera, cfg);
+  return cloud_of(CloudGrid{xyz}, mask, cv::Point(), T_world_camera, cfg);
 }
 
 Points masked_cloud(const cv::Mat& depth, const Camera& cam, const cv::Mat& mask,
                     const Eigen::Isometry3d& T_world_camera, const CloudConfig& cfg) {
   require_type(depth, CV_32FC1, "depth image");
-  return cloud_of(DepthGrid(depth, cam), mask, T_world_camera, cfg);
+  return cloud_of(DepthGrid(depth, cam), mask, cv::Point(), T_world_camera, cfg);
+}
+
+Points masked_cloud(const cv::Mat& depth, const Camera& cam, const Blob& blob,
+                    const Eigen::Isometry3d& T_world_camera, const CloudConfig& cfg) {
+  require_type(depth, CV_32FC1, "depth image");
+  cv::Rect roi;
+  const cv::Mat m = blob_mask_roi(blob, depth.size(), roi);
+  if (m.empty()) {
+    Points out;
+    out.reason = "the blob lies outside the image";
+    return out;
+  }
+  return cloud_of(DepthGrid(depth, cam), m, roi.tl(), T_world_camera, cfg);
 }
 
 }  // namespace gf::geometry

@@ -49,6 +49,17 @@ cv::Mat blob_mask(const Blob& blob, cv::Size size) {
   return m;
 }
 
+cv::Mat blob_mask_roi(const Blob& blob, cv::Size size, cv::Rect& roi) {
+  const cv::Rect box = blob.contour.empty() ? blob.bbox : cv::boundingRect(blob.contour);
+  roi = box & cv::Rect(0, 0, size.width, size.height);
+  if (roi.area() == 0) return cv::Mat();
+  Blob local;
+  local.contour = blob.contour;
+  for (auto& p : local.contour) p -= roi.tl();
+  local.bbox = blob.bbox - roi.tl();
+  return blob_mask(local, roi.size());
+}
+
 double median_depth(const cv::Mat& depth, double u, double v, int window_px) {
   require_type(depth, CV_32FC1, "depth image");
   const int cu = int(std::lround(u)), cv_ = int(std::lround(v));

@@ -43,4 +43,8 @@ Points masked_cloud(const cv::Mat& xyz, const cv::Mat& mask, const Eigen::Isomet
 Points masked_cloud(const cv::Mat& depth, const Camera& cam, const cv::Mat& mask,
                     const Eigen::Isometry3d& T_world_camera, const CloudConfig& cfg = {});
 
+// The pixels inside a blob's contour (its mask is drawn in the blob's box only, not image-sized).
+Points masked_cloud(const cv::Mat& depth, const Camera& cam, const Blob& blob,
+                    const Eigen::Isometry3d& T_world_camera, const CloudConfig& cfg = {});
+
 }  // namespace gf::geometry

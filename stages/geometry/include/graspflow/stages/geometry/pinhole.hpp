@@ -23,6 +23,10 @@ cv::Mat organized_cloud(const cv::Mat& depth, const Camera& cam);
 // contour is empty.
 cv::Mat blob_mask(const Blob& blob, cv::Size size);
 
+// The same mask restricted to the blob's box clipped to the image: `roi` receives the box (image
+// coordinates) and the returned mask has its size. Empty roi when the blob lies outside the image.
+cv::Mat blob_mask_roi(const Blob& blob, cv::Size size, cv::Rect& roi);
+
 // Median of the valid depths in the (2 window_px + 1)^2 window around pixel (u, v), clipped to the image.
 // Returns NaN when no depth in the window is valid.
 double median_depth(const cv::Mat& depth, double u, double v, int window_px);
