@@ -3,7 +3,11 @@
 // simulated frames doctored where the case needs it (depth removed under the blob, ...).
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
 
 #include <opencv2/imgproc.hpp>
 
@@ -203,6 +207,52 @@ TEST(BadInput, EdgeTooFarIsInfeasible) {
   EXPECT_NEAR(edge.distance_m, 0.23, 0.005);
   EXPECT_FALSE(edge.feasible);
   EXPECT_REFUSED(out.output("grasp").get<gf::Grasp>(), "infeasible");
+}
+
+// The refusals reach the JSON Lines of `graspflow run` (sim_source stream, sync in front of the graph).
+TEST(BadInput, ReasonsReachTheJsonLinesOfGraspflowRun) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(GF_BINARY_DIR) / "test_bad_input_run";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  struct World {
+    const char* name;
+    const char* objects;
+    const char* reason;
+  };
+  const World worlds[] = {
+      {"red_box",
+       R"([{"id": "box", "shape": "box", "color": [200, 30, 30], "position": [1.0, 1.0, 0.04],
+            "size": [0.20, 0.08, 0.08], "yaw_deg": 25}])",
+       "cylinder"},
+      {"nothing_red", "[]", "empty mask"}};
+  for (const World& w : worlds) {
+    SCOPED_TRACE(w.name);
+    const fs::path world = dir / (std::string(w.name) + ".json");
+    std::ofstream(world) << R"({"objects": )" << w.objects
+                         << R"(, "drone": {"scan_altitude_m": 0.9, "scan_area": [0.8, 0.8, 1.2, 1.2]}})";
+    const fs::path out = dir / w.name;
+    const std::string cmd = std::string(GF_BINARY_DIR "/bin/graspflow run --plugin-path ") + GF_BINARY_DIR +
+                            "/plugins " + GF_SOURCE_DIR + "/graphs/top_grasp.json --stream " +
+                            world.string() + " --set source.frames=3 -q --out " + out.string() + " 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    ASSERT_NE(p, nullptr);
+    std::string log;
+    std::array<char, 4096> buf;
+    while (fgets(buf.data(), int(buf.size()), p)) log += buf.data();
+    ASSERT_EQ(pclose(p), 0) << cmd << "\n" << log;
+    std::ifstream lines(out / "outputs.jsonl");
+    std::string line;
+    int n = 0;
+    while (std::getline(lines, line)) {
+      const auto j = nlohmann::json::parse(line);
+      const auto& grasp = j.at("outputs").at("grasp");
+      EXPECT_EQ(grasp.at("mode"), "none") << line;
+      EXPECT_TRUE(contains(grasp.value("reason", ""), w.reason)) << line;
+      ++n;
+    }
+    EXPECT_GE(n, 1) << log;
+  }
 }
 
 }  // namespace
