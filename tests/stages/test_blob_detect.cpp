@@ -31,12 +31,13 @@ cv::Mat load_tum_rgb() {
   return rgb;
 }
 
-gf::Blobs run_detection_graph(const std::string& file, const cv::Mat& rgb, cv::Mat* mask = nullptr) {
+gf::Blobs run_detection_graph(const std::string& file, const cv::Mat& rgb, cv::Mat* mask = nullptr,
+                              const std::vector<std::string>& sets = {}) {
   gf::ensure_port_types_registered();
   gf::Registry registry;
   gf::PluginLoader loader(registry);
   loader.add_search_path(GF_BINARY_DIR "/plugins");
-  gf::Graph g = gf::Graph::load(GF_SOURCE_DIR "/examples/graphs/" + file, loader);
+  gf::Graph g = gf::Graph::load(GF_SOURCE_DIR "/examples/graphs/" + file, loader, sets);
   const int64_t ts = 1'000'000'000;
   gf::Frame f = g.run({{"rgb", gf::Packet::make(gf::RgbImage{rgb}, ts)}}, ts);
   if (mask && f.has("mask")) *mask = f.output("mask").get<gf::Mask>().mat;
@@ -277,6 +278,28 @@ TEST(DetectionGraphs, GreenGraphFindsTheBottleOnTheShelfBoard) {
   for (const auto& x : b.items) cv::polylines(overlay, x.contour, true, cv::Scalar(255, 255, 0));
   cv::drawMarker(overlay, cv::Point(bottle.center), cv::Scalar(0, 0, 0), cv::MARKER_CROSS, 12, 2);
   cv::imwrite("/tmp/graspflow_vision_green_bottle.png", overlay);
+}
+
+// The tuning is not on a knife edge: the toy and the bottle stay the largest blobs when the saturation and
+// value floors move by +-20 around the shipped values.
+TEST(DetectionGraphs, DetectionsSurviveNearbyHsvFloors) {
+  const cv::Mat rgb = load_tum_rgb();
+  ASSERT_FALSE(rgb.empty());
+  for (int ds : {-20, 0, 20})
+    for (int dv : {-20, 0, 20}) {
+      const std::string red_s = "red.saturation=[" + std::to_string(150 + ds) + ",255]";
+      const std::string red_v = "red.value=[" + std::to_string(100 + dv) + ",255]";
+      const gf::Blobs toy = run_detection_graph("red_toy.json", rgb, nullptr, {red_s, red_v});
+      ASSERT_FALSE(toy.items.empty());
+      EXPECT_TRUE(cv::Rect(370, 195, 68, 49).contains(cv::Point(toy.items[0].center)))
+          << red_s << " " << red_v;
+      const std::string green_s = "green.saturation=[" + std::to_string(80 + ds) + ",255]";
+      const std::string green_v = "green.value=[" + std::to_string(50 + dv) + ",255]";
+      const gf::Blobs bottle = run_detection_graph("green_bottle.json", rgb, nullptr, {green_s, green_v});
+      ASSERT_FALSE(bottle.items.empty());
+      EXPECT_TRUE(cv::Rect(284, 22, 30, 87).contains(cv::Point(bottle.items[0].center)))
+          << green_s << " " << green_v;
+    }
 }
 
 // The blue-box graph on a drawn scene: a blue box among a red and a light-blue (globe-coloured) object.
