@@ -11,6 +11,9 @@ function(graspflow_add_plugin name)
   else()
     target_link_libraries(${target} PRIVATE graspflow_core ${ARG_LIBRARIES})
   endif()
+  # Keep libgraspflow_types.so as a dependency even though a plugin references none of its symbols directly
+  # (port types are identified by name and typeinfo): loading it registers the port type names.
+  target_link_options(${target} PRIVATE "LINKER:--no-as-needed")
   set_target_properties(${target} PROPERTIES PREFIX "lib" OUTPUT_NAME graspflow_${name}
                                              CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
   if(DEFINED GRASPFLOW_PLUGIN_OUTPUT_DIR)
