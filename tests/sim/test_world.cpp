@@ -214,3 +214,43 @@ TEST(SimWorld, CameraPathInterpolatesAndHovers) {
     EXPECT_TRUE(has(e.problems(), "p.json:/1/rpy: unknown key `rpy`; valid keys: t, position, rpy_deg"));
   }
 }
+
+TEST(SimWorld, MutatedWorldsNeverCrashTheParser) {
+  // A smoke version of the fuzz target: byte flips, truncations and insertions of the mission world.
+  std::string base = R"({"camera": {"width": 64, "height": 48, "depth_range_m": [0.1, 5]},
+    "shelves": [{"center": [1, 2, 0.4], "size": [0.5, 1, 0.8]}],
+    "objects": [{"id": "a", "shape": "cylinder", "position": [0, 0, 0.04], "color": [200, 30, 30]},
+                {"id": "b", "shape": "box", "position": [1, 0, 0.05], "size": [0.1, 0.2, 0.1]}],
+    "drone": {"scan_area": [0, 0, 2, 2]}})";
+  const std::string alphabet = "{}[]\",:0123456789.-eE truefalsnul\\/";
+  uint64_t x = 12345;
+  auto next = [&] { return (x = x * 6364136223846793005ull + 1442695040888963407ull) >> 33; };
+  int parsed = 0, rejected = 0;
+  for (int i = 0; i < 3000; ++i) {
+    std::string t = base;
+    for (int k = 0, n = int(1 + next() % 4); k < n; ++k) {
+      std::size_t at = next() % t.size();
+      switch (next() % 3) {
+        case 0:
+          t[at] = alphabet[next() % alphabet.size()];
+          break;
+        case 1:
+          t.erase(at, 1 + next() % 8);
+          break;
+        default:
+          t.insert(at, 1, alphabet[next() % alphabet.size()]);
+      }
+      if (t.empty()) t.push_back('{');
+    }
+    try {
+      sim::parse_world(t, "m.json");
+      ++parsed;
+    } catch (const sim::WorldError& e) {
+      ASSERT_FALSE(e.problems().empty());
+      for (const auto& p : e.problems()) ASSERT_EQ(p.rfind("m.json:", 0), 0u) << p;
+      ++rejected;
+    }
+  }
+  EXPECT_GT(parsed, 50);
+  EXPECT_GT(rejected, 1000);
+}
