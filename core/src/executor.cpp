@@ -149,6 +149,12 @@ struct Graph::Impl {
     out.names = &output_names;
     out.outputs.reserve(output_slots.size());
     for (int s : output_slots) out.outputs.push_back(f.dropped ? Packet() : f.slots[std::size_t(s)]);
+    // A frame is stamped like its outputs: a buffering stage (sync) may emit an earlier frame's packets.
+    for (const auto& p : out.outputs)
+      if (!p.empty()) {
+        out.timestamp_ns = p.timestamp_ns();
+        break;
+      }
     out.dropped_by = f.dropped ? f.dropped_by : "";
     out.drop_reason = f.dropped ? f.reason : "";
     return out;

@@ -179,7 +179,10 @@ TEST_F(Exec, BufferingStagesAreFlushedAtTheEnd) {
     "outputs": {"v": "plus.sum"}})");
   auto out = stream(g, 1);
   ASSERT_EQ(out.size(), 10u);  // 9 during the stream, the last one from finish()
-  for (int64_t i = 0; i < 10; ++i) EXPECT_EQ(out[std::size_t(i)].values["v"], 100 + i);
+  for (int64_t i = 0; i < 10; ++i) {
+    EXPECT_EQ(out[std::size_t(i)].values["v"], 100 + i);
+    EXPECT_EQ(out[std::size_t(i)].ts, 1'000'000'000 + i * 33'333'333) << "frames carry their outputs' stamp";
+  }
   EXPECT_EQ(out.back().ts, 1'000'000'000 + 9 * 33'333'333);
 }
 

@@ -33,7 +33,7 @@ class PluginLoader;
 
 // The result of one frame: the graph outputs by name (empty packets where a branch emitted nothing).
 struct Frame {
-  int64_t timestamp_ns = 0;
+  int64_t timestamp_ns = 0;  // the stamp of the outputs (of the first non-empty one), else the source's
   uint64_t index = 0;  // sequence number from the source, 0-based
   std::vector<std::string> const* names = nullptr;
   std::vector<Packet> outputs;
