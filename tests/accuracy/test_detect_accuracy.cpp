@@ -140,6 +140,7 @@ TEST(DetectAccuracy, CircularityOverHundredPosesIncludingCutObjects) {
   std::mt19937_64 rng(5150);
   std::uniform_real_distribution<double> h(0.5, 1.5), u(-1, 1), yaw(-90, 90), body(-180, 180);
   std::bernoulli_distribution standing(0.5);
+  int cut_refused_by_graph = 0;
   int whole = 0, cut = 0, right = 0, refused = 0, wrong = 0, whole_right = 0;
   std::vector<std::string> wrong_notes, refusals;
   nlohmann::json cases = nlohmann::json::array();
@@ -164,6 +165,12 @@ TEST(DetectAccuracy, CircularityOverHundredPosesIncludingCutObjects) {
     (is_cut ? cut : whole)++;
     const gf::Frame out = g.run(gf::testing::graph_inputs(f, sim.camera()), ts);
     const auto& cls = out.output("class").get<gf::BlobClass>();
+    // Whatever the class, the graph never plans a grasp on a blob cut by the border: verify refuses it.
+    if (is_cut) {
+      const auto& grasp = out.output("grasp").get<gf::Grasp>();
+      EXPECT_EQ(grasp.mode, gf::Grasp::None) << grasp.reason;
+      cut_refused_by_graph += grasp.mode == gf::Grasp::None;
+    }
     const auto truth = is_standing ? gf::BlobClass::Standing : gf::BlobClass::Lying;
     cases.push_back({{"truth", gf::to_string(truth)},
                      {"cut", is_cut},
@@ -181,13 +188,14 @@ TEST(DetectAccuracy, CircularityOverHundredPosesIncludingCutObjects) {
       ++wrong;
       wrong_notes.push_back(std::string(is_standing ? "standing" : "lying") + (is_cut ? " (cut)" : "") +
                             " classified " + gf::to_string(cls.kind) +
-                            ", C = " + std::to_string(cls.circularity));
+                            ", C = " + std::to_string(cls.circularity) + " (" + cls.reason + ")");
     }
   }
   gf::testing::write_results("circularity",
                              {{"protocol", "100 poses 0.5-1.5 m above, lying or standing, Kinect"},
                               {"whole", whole},
                               {"cut_by_border", cut},
+                              {"cut_with_no_grasp_planned", cut_refused_by_graph},
                               {"correct", right},
                               {"refused_with_reason", refused},
                               {"wrong", wrong},
