@@ -5,4 +5,4 @@ graspflow_test(test_associate SOURCES test_associate.cpp LIBS graspflow_stages_i
 graspflow_test(test_tum_reader SOURCES test_tum_reader.cpp LIBS graspflow_stages_io opencv_imgcodecs LABELS io)
 graspflow_test(test_pcd_reader SOURCES test_pcd_reader.cpp LIBS graspflow_stages_io ${PCL_LIBRARIES} LABELS io)
 graspflow_test(test_io_plugin SOURCES test_io_plugin.cpp LIBS graspflow_core graspflow_types graspflow_stages_io opencv_imgcodecs LABELS io)
-add_dependencies(test_io_plugin graspflow_io)
+add_dependencies(test_io_plugin graspflow_io graspflow)  # the CLI test runs bin/graspflow

@@ -66,6 +66,22 @@ TEST(PcdReader, NotOrganizedIsAClearError) {
   } catch (const PcdError& e) {
     EXPECT_EQ(e.reason, "unreadable pcd");
   }
+  // Files PCL's own reader would crash on: checked before PCL sees them.
+  const char* junk[] = {
+      "", "VERSION 0.7\n",
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 0\nHEIGHT 0\nPOINTS 0\nDATA ascii\n",
+      "FIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 2\nPOINTS 4\nDATA binary\n",
+      "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 2\nPOINTS 5\nDATA binary\n"};
+  for (const char* j : junk) {
+    gf::io::test::write_text(d / "j.pcd", j);
+    try {
+      read_pcd(d / "j.pcd");
+      ADD_FAILURE() << "accepted: " << j;
+    } catch (const PcdError& e) {
+      EXPECT_EQ(e.reason, "unreadable pcd") << e.what();
+    }
+  }
+  std::filesystem::remove(d / "j.pcd");
   EXPECT_THROW(read_pcd(d / "none.pcd"), PcdError);
   auto files = list_pcd(d.str());
   ASSERT_EQ(files.size(), 2u);

@@ -5,9 +5,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <limits>
+#include <sstream>
 
 #include "graspflow/stages/io/tum_index.hpp"
 
@@ -37,6 +40,55 @@ float read_float(const uint8_t* p, const pcl::PCLPointField& f) {
     default:
       return std::numeric_limits<float>::quiet_NaN();
   }
+}
+
+// PCL's reader trusts the header (a file without points or fields crashes it), so check the header first:
+// known keywords only, FIELDS/SIZE/TYPE of one length, WIDTH * HEIGHT == POINTS > 0, a DATA line.
+// Returns "" when the header is sound, else what is wrong. Sets `height`.
+std::string check_pcd_header(const std::string& file, long& height) {
+  std::ifstream f(file, std::ios::binary);
+  std::string line;
+  std::size_t fields = 0, sizes = 0, types = 0;
+  long width = -1, points = -1;
+  height = 1;
+  bool data = false;
+  for (int n = 0; n < 64 && !data && std::getline(f, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    std::string key;
+    ls >> key;
+    std::vector<std::string> vals;
+    for (std::string v; ls >> v;) vals.push_back(v);
+    auto number = [&](long& out) {
+      if (vals.size() != 1) return false;
+      char* end = nullptr;
+      out = std::strtol(vals[0].c_str(), &end, 10);
+      return end && *end == 0 && out >= 0 && out < (1L << 31);
+    };
+    if (key == "VERSION" || key == "COUNT" || key == "VIEWPOINT") continue;
+    if (key == "FIELDS")
+      fields = vals.size();
+    else if (key == "SIZE")
+      sizes = vals.size();
+    else if (key == "TYPE")
+      types = vals.size();
+    else if (key == "WIDTH") {
+      if (!number(width)) return "bad WIDTH line";
+    } else if (key == "HEIGHT") {
+      if (!number(height)) return "bad HEIGHT line";
+    } else if (key == "POINTS") {
+      if (!number(points)) return "bad POINTS line";
+    } else if (key == "DATA")
+      data = vals.size() == 1;
+    else
+      return "not a PCD header (line '" + line.substr(0, 40) + "')";
+  }
+  if (!data) return "no DATA line in the header";
+  if (fields == 0 || sizes != fields || types != fields) return "FIELDS, SIZE and TYPE do not match";
+  if (width <= 0 || points <= 0) return "the cloud has no points";
+  if (points != width * std::max(height, 1L)) return "POINTS is not WIDTH x HEIGHT";
+  return "";
 }
 
 }  // namespace
@@ -82,6 +134,13 @@ PcdFrame read_pcd(const std::string& file) {
   Eigen::Quaternionf orientation;
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) throw PcdError("missing file", file + ": no such PCD file");
+  long height = 1;
+  if (std::string bad = check_pcd_header(file, height); !bad.empty())
+    throw PcdError("unreadable pcd", file + ": not a readable PCD file: " + bad);
+  if (height <= 1)
+    throw PcdError("not organized",
+                   file + ": cloud is not organized (HEIGHT " + std::to_string(height) +
+                       "); pcd_source needs an image grid (height > 1) to make depth images");
   pcl::PCDReader reader;
   int rc = -1;
   try {
