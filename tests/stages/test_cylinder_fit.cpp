@@ -119,8 +119,8 @@ TEST(CylinderFit, LyingFiftyRandomYawsFree) {
   EXPECT_LE(s.center_max, 0.01);
 }
 
-// Kinect-like noise (gaussian sigma 1-3 mm on depth): normals need a wider step; reported, and held to the
-// grasp tolerance (centre within 1 cm) and to the reference's yaw (0.12 deg mean, 0.4 deg max).
+// Gaussian depth noise, sigma 1-3 mm (Kinect-like at 0.5-1 m): normals need a wider step (4 px) and wider
+// inlier gates; the noise-free targets still hold: yaw <= 0.1 deg mean, <= 0.3 deg max, centre <= 1 cm.
 TEST(CylinderFit, LyingWithDepthNoise) {
   CloudConfig pc;
   pc.normals.normal_step_px = 4;
@@ -131,10 +131,8 @@ TEST(CylinderFit, LyingWithDepthNoise) {
     const Summary s = run_set(50, sigma, cc, pc, 11);
     EXPECT_EQ(s.valid, 50) << "sigma " << sigma;
     EXPECT_LE(s.center_max, 0.01) << "sigma " << sigma;
-    if (sigma <= 0.002) {
-      EXPECT_LE(s.yaw_mean, 0.12) << "sigma " << sigma;
-      EXPECT_LE(s.yaw_max, 0.4) << "sigma " << sigma;
-    }
+    EXPECT_LE(s.yaw_mean, 0.1) << "sigma " << sigma;
+    EXPECT_LE(s.yaw_max, 0.3) << "sigma " << sigma;
   }
 }
 
