@@ -15,6 +15,8 @@
 #include <cmath>
 
 #include "../integration/scenes.hpp"
+#include "graspflow/stages/geometry/back_project.hpp"
+#include "graspflow/stages/grasp/pose_estimator.hpp"
 
 namespace {
 
@@ -151,6 +153,78 @@ TEST(SideGraspAccuracy, FeasibilityStraddlingDMax) {
        {"kinect_noise", to_json(kinect)}});
   EXPECT_EQ(exact.correct, 50) << ::testing::PrintToString(exact.notes);
   EXPECT_EQ(kinect.correct, 50) << ::testing::PrintToString(kinect.notes);
+}
+
+// The forward view (horizontal mode, camera at the approach pose facing the object, at its height): the
+// grasp point from the visible-surface centroid pushed back onto the axis (pose_estimator's fallback when
+// no cylinder fit is available). 50 objects on the front half of the shelf; the camera 0.70 m out from the
+// front edge, +-3 cm laterally, +-2 cm in height, +-5 deg in yaw. Bounds (exact depth): the DESIGN
+// targets for a side grasp, <= 0.2 cm across the approach (lateral + vertical) and <= 1 cm 3D.
+TEST(SideGraspAccuracy, ForwardViewCentroidPushedOntoTheAxis) {
+  gf::Graph detect = gf::testing::load_graph("graphs/detect.json");
+  std::mt19937_64 rng(31337);
+  std::uniform_real_distribution<double> x(1.80, 2.0), y(-0.4, 0.4), lat(-0.03, 0.03), dz(-0.02, 0.02),
+      yaw(-5, 5);
+  Stats exact_2d, exact_3d, kinect_2d, kinect_3d, raw_centroid_3d;
+  int64_t ts = 1'000'000'000;
+  for (int i = 0; i < 50; ++i) {
+    const double top = gf::sim::shelf_top_z(the_shelf());
+    const Eigen::Vector3d object(x(rng), y(rng), top + 0.10);
+    const Eigen::Vector3d eye(1.75 - 0.70, object.y() + lat(rng), object.z() + dz(rng));
+    const double a = yaw(rng) * M_PI / 180;
+    const Eigen::Isometry3d T = gf::sim::look_at(eye, eye + Eigen::Vector3d(std::cos(a), std::sin(a), 0));
+    gf::PlaneEdge edge;  // what plane_contour gives from the view above (exact: the front edge)
+    edge.valid = edge.feasible = true;
+    edge.outward = {-1, 0, 0};
+    edge.edge_point = {1.75, object.y(), top};
+    edge.distance_m = object.x() - 1.75;
+    edge.support_height_m = top;
+    edge.approach = Eigen::Translation3d(1.05, object.y(), object.z()) * Eigen::Isometry3d::Identity();
+    for (auto noise : {gf::sim::DepthNoise::None, gf::sim::DepthNoise::Kinect}) {
+      gf::sim::World w = gf::testing::floor_world(noise);
+      w.shelves.push_back(the_shelf());
+      w.objects.push_back(gf::testing::standing_cylinder(object.x(), object.y(), top));
+      gf::sim::Simulator sim(w, uint64_t(i) + 1);
+      const auto f = noise == gf::sim::DepthNoise::None ? sim.render_exact(T, ts) : sim.render(T, ts);
+      const gf::Frame out = detect.run(gf::testing::graph_inputs(f, sim.camera()), ts);
+      const auto& blobs = out.output("blobs").get<gf::Blobs>();
+      ASSERT_FALSE(blobs.items.empty()) << blobs.reason;
+      gf::PoseEstimatorInputs in;
+      in.cls.kind = gf::BlobClass::Standing;  // known from the view above
+      in.plane_edge = edge;
+      in.centroid = gf::geometry::centroid(blobs, 0, f.depth, sim.camera(), T);
+      in.camera_position = T.translation();
+      ASSERT_TRUE(in.centroid->valid) << in.centroid->reason;
+      const gf::Grasp g = gf::estimate_grasp(in, {});
+      ASSERT_EQ(g.mode, gf::Grasp::Side) << g.reason;
+      EXPECT_EQ(g.point_source, "centroid");
+      const Eigen::Vector3d e = g.point - object;
+      const Eigen::Vector3d along = (object - eye).normalized();
+      const double e2 = (e - e.dot(along) * along).norm();
+      if (noise == gf::sim::DepthNoise::None) {
+        exact_2d.add(e2);
+        exact_3d.add(e.norm());
+        raw_centroid_3d.add((in.centroid->p - object).norm());
+      } else {
+        kinect_2d.add(e2);
+        kinect_3d.add(e.norm());
+      }
+    }
+    ts += 33'000'000;
+  }
+  gf::testing::write_results(
+      "side_grasp_forward_view",
+      {{"protocol",
+        "50 standing cylinders, camera 0.7 m out from the front edge at object height, facing it"},
+       {"exact_depth",
+        {{"grasp_point_error_2d_cm", exact_2d.to_json(100)},
+         {"grasp_point_error_3d_cm", exact_3d.to_json(100)},
+         {"visible_centroid_error_3d_cm", raw_centroid_3d.to_json(100)}}},
+       {"kinect_noise",
+        {{"grasp_point_error_2d_cm", kinect_2d.to_json(100)},
+         {"grasp_point_error_3d_cm", kinect_3d.to_json(100)}}}});
+  EXPECT_LE(exact_2d.max(), 0.002);
+  EXPECT_LE(exact_3d.max(), 0.01);
 }
 
 }  // namespace
