@@ -4,3 +4,17 @@
 add_library(graspflow_mission STATIC src/trajectory.cpp src/drone.cpp src/scan.cpp)
 target_include_directories(graspflow_mission PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(graspflow_mission PUBLIC Eigen3::Eigen)
+if(TARGET graspflow_stages_sim AND TARGET graspflow_stages_grasp)
+  target_sources(graspflow_mission PRIVATE src/mission.cpp src/eval.cpp)
+  target_link_libraries(graspflow_mission PUBLIC graspflow_core graspflow_types graspflow_stages_sim
+                                                 graspflow_stages_grasp PRIVATE opencv_imgproc opencv_imgcodecs)
+  target_compile_definitions(graspflow_mission PRIVATE
+    GF_MISSION_SOURCE_GRAPHS="${PROJECT_SOURCE_DIR}/graphs" GF_MISSION_SOURCE_SCRIPTS="${PROJECT_SOURCE_DIR}/scripts"
+    GF_MISSION_INSTALL_GRAPHS="${CMAKE_INSTALL_FULL_DATADIR}/graspflow/graphs")
+  # The graphs the mission runs need these plugins built.
+  foreach(p graspflow_vision graspflow_geometry graspflow_grasp)
+    if(TARGET ${p})
+      add_dependencies(graspflow_mission ${p})
+    endif()
+  endforeach()
+endif()

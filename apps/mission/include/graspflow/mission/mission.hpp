@@ -1,0 +1,163 @@
+// The autonomous grasp mission in closed loop against the simulator (issue 5).
+//
+// An explicit state machine (State below; every transition is logged with its reason):
+//   TAKE_OFF -> SCAN (next lawn-mower window) -> DETECT (graphs/detect.json) -> APPROACH (nearest new blob,
+//   camera above it at a height that keeps the whole object in view) -> CLASSIFY (graphs/top_grasp.json:
+//   initial centroid, circularity, verify) ->
+//     top:  TOP_ALIGN (yaw the gripper axis onto the fitted cylinder axis) -> TOP_PLAN (top_grasp again:
+//           grasp centroid + verify) -> GRASP
+//     side: SIDE_EDGE (graphs/side_grasp.json: plane edge distance vs d_max, approach pose) -> SIDE_APPROACH
+//           (0.7 m from the edge at object height) -> SIDE_CLIMB (1 m) -> SIDE_ROLL (90 deg into horizontal
+//           mode) -> SIDE_FACE (yaw to face the object) -> SIDE_DESCEND -> SIDE_PLAN (side_grasp on the
+//           forward view: grasp centroid + verify; the plan combines it with the edge found from above
+//           through pose_estimator) -> GRASP
+//     neither: NOT_GRASPABLE (with the reason) -> back to DETECT at the same window
+//   GRASP (fly the gripper to the plan; success is judged against the simulator's ground truth) -> LEAVE
+//   (back to tricopter mode and scan altitude) -> DETECT ... after the last window: RETURN -> LAND -> DONE.
+// A refused perception step is retried from a better pose (re-centred on the latest estimate, higher for a
+// wider view) at most `max_retries` times, then the object is marked not graspable with the reason.
+// The grasp-centroid steps (TOP_PLAN, SIDE_PLAN) average the plans of `plan_frames` views taken while
+// hovering, each with its own odometry sample: the white odometry noise averages down by sqrt(frames).
+// Processed objects are remembered in the world frame and skipped when a blob within `memory_radius_m`
+// is seen again. Each perception step renders the frame from the drone's TRUE pose and gives the graph
+// the ESTIMATED (odometry) pose.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "graspflow/core/executor.hpp"
+#include "graspflow/core/plugin.hpp"
+#include "graspflow/mission/drone.hpp"
+#include "graspflow/stages/sim/world.hpp"
+#include "graspflow/stages/types.hpp"
+
+namespace gf::mission {
+
+enum class State {
+  TakeOff,
+  Scan,
+  Detect,
+  Approach,
+  Classify,
+  TopAlign,
+  TopPlan,
+  SideEdge,
+  SideApproach,
+  SideClimb,
+  SideRoll,
+  SideFace,
+  SideDescend,
+  SidePlan,
+  Grasp,
+  NotGraspable,
+  Leave,
+  Return,
+  Land,
+  Done
+};
+const char* to_string(State s);
+
+struct MissionConfig {
+  DroneModel drone;
+  double gripper_margin_cm = -1;     // < 0: 2.0 with perfect odometry, 6.0 with noisy
+  double gripper_axis_tol_deg = 10;  // gripper axis vs cylinder axis
+  double approach_height_m = 0.55;   // camera above the object's top for the decision frames
+  double retry_climb_m = 0.35;       // each retry views from this much higher
+  int max_retries = 2;
+  int plan_frames = 3;            // views averaged by TOP_PLAN / SIDE_PLAN (hovering between them)
+  double plan_frame_gap_s = 0.2;  // hover between those views
+  double scan_overlap = 0.3;
+  double memory_radius_m = 0.25;
+  double side_climb_m = 1.0;
+  double edge_view_offset_m = 0.15;  // SIDE_EDGE looks again from this far outwards of the object
+  double d_max_m = 0.15;             // side-grasp feasibility (ground truth decision; the graph has its own)
+  uint64_t seed = 1;
+  std::string graphs_dir;                       // "" = default_graphs_dir()
+  std::string out_dir;                          // "" = no overlays
+  std::function<void(const std::string&)> log;  // state log lines (nullptr = silent)
+};
+
+// One processed object (one pass through CLASSIFY).
+struct ObjectReport {
+  std::string id;                 // ground-truth id of the object it turned out to be ("?" when none near)
+  std::string decision = "none";  // top / side / none
+  std::string truth_decision = "none";
+  bool grasped = false;
+  std::string reason;  // why not grasped
+  int retries = 0;
+  bool have_blob = false, have_initial = false, have_grasp = false;
+  Eigen::Vector3d blob_center = Eigen::Vector3d::Zero();       // back-projected blob centre (estimate)
+  Eigen::Vector3d initial_centroid = Eigen::Vector3d::Zero();  // first centroid of the visible surface
+  Eigen::Vector3d grasp_point = Eigen::Vector3d::Zero();       // final plan
+  Eigen::Vector3d truth = Eigen::Vector3d::Zero();             // object centre (ground truth)
+  Eigen::Vector3d approach_dir = -Eigen::Vector3d::UnitZ();    // true approach direction (top: down)
+  double yaw_err_deg = -1;  // top: cylinder axis; side: approach yaw (< 0: not measured)
+  double edge_distance_m = -1, edge_distance_truth_m = -1;
+  double exec_err2d_cm = -1, exec_depth_cm = 0, axis_err_deg = -1;  // grasp execution check
+  std::vector<std::string> overlays;
+};
+
+struct MissionReport {
+  std::vector<ObjectReport> objects;
+  std::vector<std::string> log;
+  int graspable = 0;  // ground truth: objects a correct mission grasps
+  int grasped = 0;
+  int collisions = 0;
+  int revisits = 0;  // objects processed more than once
+  double flight_time_s = 0;
+  double distance_m = 0;
+  int windows = 0;
+  std::vector<std::string> collision_log;
+  std::vector<Eigen::Vector3d> path;
+  std::string odometry;
+  double gripper_margin_cm = 0;
+  nlohmann::json to_json() const;
+};
+
+// The ground-truth decision for an object: lying red cylinder -> top; standing within d_max of its
+// shelf's edge -> side; anything else -> none. Non-red or non-cylinder objects are distractors (none).
+std::string truth_decision(const sim::World& w, const sim::Object& o, double d_max_m,
+                           double* edge_m = nullptr, Eigen::Vector3d* approach_dir = nullptr);
+bool is_target(const sim::Object& o);  // red cylinder
+
+// The three graphs, loaded once and reused across missions (an evaluation flies hundreds).
+class Perception {
+ public:
+  Perception(PluginLoader& loader, const std::string& graphs_dir);
+  Graph& detect() { return detect_; }
+  Graph& top() { return top_; }
+  Graph& side() { return side_; }
+  // p50/p99 in ms per "graph.node" over every call so far.
+  nlohmann::json latency_json() const;
+
+ private:
+  Graph detect_, top_, side_;
+};
+
+// The graphs/ folder: $GRASPFLOW_GRAPHS, else ./graphs, else the source tree's, else the install prefix's.
+std::string default_graphs_dir();
+// The folder of scripts/plot_eval.py (./scripts, else the source tree's); "" when absent.
+std::string default_scripts_dir();
+
+// A top view of the flight (PNG, drawn with OpenCV): scan area, shelves, objects coloured by outcome, the
+// path flown, the windows. Written to a temporary file, then renamed.
+void write_flight_plot(const sim::World& world, const MissionReport& report, const std::string& path);
+
+class Mission {
+ public:
+  Mission(const sim::World& world, MissionConfig cfg, Perception& perception);
+  ~Mission();
+  MissionReport run();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace gf::mission

@@ -1,0 +1,188 @@
+// The state machine in closed loop on small worlds: the transitions of both branches and of a
+// non-graspable object, memory (no revisits), bounded retries, a mission that finds nothing, and the
+// command line's usage errors and world rejection.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <fstream>
+#include <regex>
+
+#include "graspflow/mission/mission.hpp"
+#include "graspflow/stages/sim/world.hpp"
+
+using namespace gf::mission;
+
+namespace {
+
+struct Env {
+  gf::Registry registry;
+  gf::PluginLoader loader{registry};
+  std::unique_ptr<Perception> per;
+  Env() {
+    loader.add_search_path(GF_BINARY_DIR "/plugins");
+    per = std::make_unique<Perception>(loader, GF_SOURCE_DIR "/graphs");
+  }
+};
+Env& env() {
+  static Env e;
+  return e;
+}
+
+gf::sim::Object cylinder(const std::string& id, Eigen::Vector3d p, bool standing, double yaw_deg = 0) {
+  gf::sim::Object o;
+  o.id = id;
+  o.position = p;
+  o.standing = standing;
+  o.yaw_deg = yaw_deg;
+  return o;
+}
+
+// One lying cylinder, a shelf with a cylinder near its edge and one in its middle, a blue box.
+gf::sim::World small_world() {
+  gf::sim::World w;
+  w.file = "<small world>";
+  gf::sim::Shelf s;
+  s.center = {1.9, 0.2, 0.4};
+  s.size = {0.5, 1.2, 0.8};
+  w.shelves.push_back(s);
+  w.objects.push_back(cylinder("lying", {0.6, 0.3, 0.04}, false, 35));
+  w.objects.push_back(cylinder("edge", {1.70, -0.1, 0.9}, true));   // 0.05 m from the front edge
+  w.objects.push_back(cylinder("middle", {1.90, 0.5, 0.9}, true));  // 0.25 m from every edge
+  gf::sim::Object box;
+  box.id = "blue";
+  box.shape = gf::sim::Shape::Box;
+  box.color = {30, 60, 200};
+  box.position = {0.6, -0.4, 0.05};
+  box.size = {0.12, 0.12, 0.10};
+  w.objects.push_back(box);
+  w.drone.start = {0, 0, 0};
+  w.drone.scan_altitude_m = 1.8;
+  w.drone.scan_area = {0.3, -0.6, 2.2, 0.8};
+  return w;
+}
+
+int count(const std::vector<std::string>& log, const std::string& from, const std::string& to) {
+  std::regex re("\\] " + from + " +-> " + to + " ");
+  return int(
+      std::count_if(log.begin(), log.end(), [&](const std::string& l) { return std::regex_search(l, re); }));
+}
+
+const ObjectReport* find(const MissionReport& r, const std::string& id) {
+  for (const auto& o : r.objects)
+    if (o.id == id) return &o;
+  return nullptr;
+}
+
+}  // namespace
+
+TEST(MissionStateMachine, BothBranchesOnASmallWorld) {
+  MissionConfig cfg;
+  cfg.seed = 3;
+  MissionReport r = Mission(small_world(), cfg, *env().per).run();
+  for (const auto& l : r.log) std::cout << l << "\n";
+  EXPECT_EQ(count(r.log, "TAKE_OFF", "SCAN"), 1);
+  EXPECT_EQ(count(r.log, "CLASSIFY", "TOP_ALIGN"), 1);
+  EXPECT_EQ(count(r.log, "TOP_PLAN", "GRASP"), 1);
+  EXPECT_EQ(count(r.log, "CLASSIFY", "SIDE_EDGE"), 2);
+  EXPECT_EQ(count(r.log, "SIDE_EDGE", "SIDE_APPROACH"), 1);
+  for (auto [a, b] : {std::pair{"SIDE_APPROACH", "SIDE_CLIMB"},
+                      {"SIDE_CLIMB", "SIDE_ROLL"},
+                      {"SIDE_ROLL", "SIDE_FACE"},
+                      {"SIDE_FACE", "SIDE_DESCEND"},
+                      {"SIDE_DESCEND", "SIDE_PLAN"},
+                      {"SIDE_PLAN", "GRASP"}})
+    EXPECT_EQ(count(r.log, a, b), 1) << a << " -> " << b;
+  EXPECT_EQ(count(r.log, "SIDE_EDGE", "NOT_GRASPABLE"), 1);
+  EXPECT_EQ(count(r.log, "RETURN", "LAND"), 1);
+  EXPECT_EQ(count(r.log, "LAND", "DONE"), 1);
+  // Every transition says why.
+  std::regex transition("\\] [A-Z_]+ +-> [A-Z_]+ +(.*)$");
+  for (const auto& l : r.log) {
+    std::smatch m;
+    if (std::regex_search(l, m, transition)) {
+      EXPECT_FALSE(m[1].str().empty()) << l;
+    }
+  }
+  EXPECT_EQ(r.graspable, 2);
+  EXPECT_EQ(r.grasped, 2);
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_EQ(r.revisits, 0);
+  ASSERT_NE(find(r, "lying"), nullptr);
+  EXPECT_EQ(find(r, "lying")->decision, "top");
+  EXPECT_TRUE(find(r, "lying")->grasped);
+  ASSERT_NE(find(r, "edge"), nullptr);
+  EXPECT_EQ(find(r, "edge")->decision, "side");
+  EXPECT_TRUE(find(r, "edge")->grasped);
+  ASSERT_NE(find(r, "middle"), nullptr);
+  EXPECT_EQ(find(r, "middle")->decision, "none");
+  EXPECT_NE(find(r, "middle")->reason.find("d_max"), std::string::npos) << find(r, "middle")->reason;
+  EXPECT_EQ(find(r, "blue"), nullptr);  // the distractor is never processed
+  // The grasp points: cylinder axis centres, well within the gripper margin.
+  for (const char* id : {"lying", "edge"}) {
+    const auto* o = find(r, id);
+    EXPECT_LT((o->grasp_point - o->truth).norm(), 0.02) << id;
+  }
+  nlohmann::json j = r.to_json();
+  for (const char* k : {"graspable", "grasped", "collisions", "revisits", "flight_time_s", "objects"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  for (const auto& o : j["objects"])
+    for (const char* k : {"id", "decision", "grasped", "grasp_err2d_cm", "grasp_err3d_cm"})
+      EXPECT_TRUE(o.contains(k)) << k;
+}
+
+TEST(MissionStateMachine, NothingToFindFliesTheWholeScanAndLands) {
+  gf::sim::World w = small_world();
+  w.objects.erase(w.objects.begin(), w.objects.begin() + 3);  // only the blue box is left
+  MissionConfig cfg;
+  MissionReport r = Mission(w, cfg, *env().per).run();
+  EXPECT_TRUE(r.objects.empty());
+  EXPECT_EQ(count(r.log, "SCAN", "DETECT"), r.windows);
+  EXPECT_EQ(count(r.log, "LAND", "DONE"), 1);
+  EXPECT_TRUE(std::any_of(r.log.begin(), r.log.end(),
+                          [](const std::string& l) { return l.find("found nothing") != std::string::npos; }));
+}
+
+TEST(MissionStateMachine, RefusedStepsAreRetriedABoundedNumberOfTimes) {
+  // A red box lying on the floor: it is red, but no cylinder fits it; every retry refuses.
+  gf::sim::World w = small_world();
+  w.objects.clear();
+  gf::sim::Object box;
+  box.id = "red_box";
+  box.shape = gf::sim::Shape::Box;
+  box.color = {200, 30, 30};
+  box.position = {0.8, 0.1, 0.05};
+  box.size = {0.20, 0.10, 0.10};
+  w.objects.push_back(box);
+  MissionConfig cfg;
+  cfg.max_retries = 2;
+  MissionReport r = Mission(w, cfg, *env().per).run();
+  ASSERT_EQ(r.objects.size(), 1u);
+  EXPECT_EQ(r.objects[0].decision, "none");
+  EXPECT_FALSE(r.objects[0].grasped);
+  EXPECT_EQ(r.objects[0].retries, 2);
+  EXPECT_NE(r.objects[0].reason.find("after 2 retries"), std::string::npos) << r.objects[0].reason;
+  EXPECT_EQ(r.revisits, 0);  // remembered: not processed again from the other windows
+}
+
+TEST(MissionCli, UsageErrorsAndWorldRejection) {
+  const std::string cli = GF_CLI;
+  auto rc = [&](const std::string& args) {
+    int s = std::system((cli + " " + args + " >/dev/null 2>&1").c_str());
+    return WIFEXITED(s) ? WEXITSTATUS(s) : -1;
+  };
+  EXPECT_EQ(rc("eval --trials 0"), 2);
+  EXPECT_EQ(rc("eval --protocol diagonal --trials 1"), 2);
+  EXPECT_EQ(rc("eval --odometry bumpy --trials 1"), 2);
+  EXPECT_EQ(rc("mission --odometry bumpy"), 2);
+  const std::string bad = GF_BINARY_DIR "/tests/mission_bad_world.json";
+  std::ofstream(bad)
+      << R"({"objects": [{"id": "a", "shape": "cone"}], "drone": {"scan_altitude_m": "high"}})";
+  const std::string err = GF_BINARY_DIR "/tests/mission_bad_world.err";
+  EXPECT_EQ(std::system((cli + " mission " + bad + " 2>" + err + " >/dev/null").c_str()) >> 8, 1);
+  std::ifstream f(err);
+  std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("/objects/0/shape"), std::string::npos) << text;
+  EXPECT_NE(text.find("/drone/scan_altitude_m"), std::string::npos) << text;
+  EXPECT_NE(text.find("before take-off"), std::string::npos) << text;
+}
