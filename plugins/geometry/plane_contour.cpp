@@ -33,7 +33,10 @@ class PlaneContourNode final : public Stage {
     c.param_double("approach_distance_m", 0.7, 0, 10, "m", "approach pose this far out from the edge");
     c.param_int("window_px", 2, 0, 50, "px", "half-size of the median depth window at the object centre");
     c.param_int("ring_px", 12, 2, 200, "px", "ring width around the blob for the automatic support height");
-    c.param_int("cleanup_px", 2, 0, 20, "px", "radius of the open + close on the support mask (0 = none)");
+    c.param_int("cleanup_px", 2, 0, 20, "px", "radius of the close + open on the support mask (0 = none)");
+    c.param_double("line_fit_radius_m", 0.10, 0, 5, "m",
+                   "straight-edge line fit around the nearest edge point (0 = none)");
+    c.param_double("line_fit_max_rms_m", 0.003, 0, 1, "m", "the edge counts as straight below this fit rms");
     c.param_int("min_support_px", 200, 1, 10'000'000, "px", "smaller support regions are refused");
     return c;
   }
@@ -47,6 +50,8 @@ class PlaneContourNode final : public Stage {
     cfg_.ring_px = int(p.get_int("ring_px"));
     cfg_.cleanup_px = int(p.get_int("cleanup_px"));
     cfg_.min_support_px = int(p.get_int("min_support_px"));
+    cfg_.line_fit_radius_m = p.get_double("line_fit_radius_m");
+    cfg_.line_fit_max_rms_m = p.get_double("line_fit_max_rms_m");
   }
 
   void process(Context& ctx) override {

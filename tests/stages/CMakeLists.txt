@@ -18,7 +18,7 @@ graspflow_test(test_back_project SOURCES test_back_project.cpp LIBS graspflow_st
 graspflow_test(test_centroid SOURCES test_centroid.cpp LIBS graspflow_stages_geometry)
 graspflow_test(test_normals SOURCES test_normals.cpp LIBS graspflow_stages_geometry)
 graspflow_test(test_plane_fit SOURCES test_plane_fit.cpp LIBS graspflow_stages_geometry)
-graspflow_test(test_plane_contour SOURCES test_plane_contour.cpp LIBS graspflow_stages_geometry)
+graspflow_test(test_plane_contour SOURCES test_plane_contour.cpp LIBS graspflow_stages_geometry graspflow_stages_sim)
 # test_cluster also runs graphs/tabletop_cylinder.json through the geometry (and io) plugins.
 graspflow_test(test_cluster SOURCES test_cluster.cpp LIBS graspflow_stages_geometry graspflow_core graspflow_types)
 add_dependencies(test_cluster graspflow_geometry)

@@ -10,6 +10,7 @@
 #include "graspflow/stages/geometry/normals.hpp"
 #include "graspflow/stages/geometry/plane_contour.hpp"
 #include "graspflow/stages/geometry/plane_fit.hpp"
+#include "graspflow/stages/sim/simulator.hpp"
 
 using namespace gf;
 using namespace gf::geometry;
@@ -80,6 +81,56 @@ TEST(PlaneContour, ShelfEdgeFiftyTrials) {
   EXPECT_GT(feasible, 10);  // the boundary lies inside the set
   EXPECT_LT(feasible, 40);
   EXPECT_LE(worst_yaw, 1.0);
+}
+
+// The same protocol through the simulator's Kinect model (noise, depth missing at the shelf edge and the
+// object's border): 50 trials, ground truth from sim::distance_to_shelf_edge, error <= 0.5 cm max, every
+// feasibility decision right.
+TEST(PlaneContour, ShelfEdgeWithSimulatorKinectNoise) {
+  std::mt19937 rng(33);
+  std::uniform_real_distribution<double> ux(-0.3, 0.3), uy(0.05, 0.25), ua(0.6, 0.9), uo(-0.02, 0.02);
+  double worst = 0, mean = 0;
+  int right = 0, valid = 0;
+  const int n = 50;
+  for (int i = 0; i < n; ++i) {
+    sim::World w;
+    sim::Shelf shelf;
+    shelf.center = {0, 0.25, 0.4};
+    shelf.size = {1.2, 0.5, 0.8};
+    w.shelves.push_back(shelf);
+    sim::Object o;
+    o.id = "cyl";
+    o.standing = true;
+    o.position = {ux(rng), uy(rng), 0.9};
+    w.objects.push_back(o);
+    sim::Simulator simulator(w, 500 + unsigned(i));
+    const Eigen::Vector3d eye(o.position.x() + uo(rng), o.position.y() + uo(rng), 0.8 + ua(rng));
+    const auto T = synth::look_at(eye, {eye.x(), eye.y(), 0}, Eigen::Vector3d::UnitX());
+    const sim::Frame f = simulator.render(T, 0);
+    const Blob blob = synth::blob_of(sim::object_mask(f.object_ids, 0));
+    const PlaneEdge e = plane_contour(f.depth, blob, simulator.camera(), T, nullptr);
+    const double truth = sim::distance_to_shelf_edge(shelf, o.position);
+    valid += e.valid;
+    if (!e.valid) {
+      std::printf("  trial %d refused: %s\n", i, e.reason.c_str());
+      continue;
+    }
+    const double err = std::abs(e.distance_m - truth);
+    if (err > 0.004)
+      std::printf("  trial %d: truth %.4f found %.4f, edge point (%.3f %.3f %.3f), object (%.3f %.3f), h %.3f\n", i,
+                  truth, e.distance_m, e.edge_point.x(), e.edge_point.y(), e.edge_point.z(), o.position.x(),
+                  o.position.y(), e.support_height_m);
+    worst = std::max(worst, err);
+    mean += err / n;
+    right += e.feasible == (truth <= 0.15);
+  }
+  std::printf(
+      "simulator kinect noise: valid %d/%d, edge distance error mean %.2f mm, max %.2f mm, feasibility right "
+      "%d/%d\n",
+      valid, n, mean * 1e3, worst * 1e3, right, n);
+  EXPECT_EQ(valid, n);
+  EXPECT_LE(worst, 0.005);
+  EXPECT_EQ(right, n);
 }
 
 // The support height from a fitted plane, from the param, and automatic agree.

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Dense>
 #include <opencv2/imgproc.hpp>
 
 #include "graspflow/stages/geometry/pinhole.hpp"
@@ -125,8 +126,10 @@ PlaneEdge plane_contour(const cv::Mat& depth, const Blob& blob, const Camera& ca
   if (cfg.cleanup_px > 0) {
     const int k = 2 * cfg.cleanup_px + 1;
     const cv::Mat se = cv::getStructuringElement(cv::MORPH_RECT, {k, k});  // separable: fast
-    cv::morphologyEx(mask, mask, cv::MORPH_OPEN, se);
+    // Close first: it bridges the missing-depth seams (sensors drop the pixels on both sides of a depth
+    // jump) between the object and a narrow strip of support; opening first would erase such a strip.
     cv::morphologyEx(mask, mask, cv::MORPH_CLOSE, se);
+    cv::morphologyEx(mask, mask, cv::MORPH_OPEN, se);
   }
 
   // 3. The contour of the region holding the object.
@@ -154,8 +157,12 @@ PlaneEdge plane_contour(const cv::Mat& depth, const Blob& blob, const Camera& ca
   const int W = depth.cols, H = depth.rows;
   double best = std::numeric_limits<double>::infinity(), best_border = best;
   Eigen::Vector3d best_X = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> edge_pts;
+  edge_pts.reserve(contour.size());
   for (const cv::Point& p : contour) {
     const bool on_border = p.x == 0 || p.y == 0 || p.x == W - 1 || p.y == H - 1;
+    // The object's own outline (it hides the support behind it) is an occlusion, not an edge.
+    if (roi.contains(p) && object_mask.at<uchar>(p.y - roi.y, p.x - roi.x)) continue;
     double ou = 0, ov = 0;
     int outside = 0;
     const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
@@ -167,15 +174,33 @@ PlaneEdge plane_contour(const cv::Mat& depth, const Blob& blob, const Camera& ca
       ++outside;
     }
     if (outside > 0) {
+      // The edge lies half-way between the last support pixel and the first pixel known not to be support:
+      // a run of missing depth in between (the seam at the jump) is split in the middle.
       const double len = std::hypot(ou, ov);
-      if (len > 0) ou *= 0.5 / len, ov *= 0.5 / len;
+      if (len > 0) {
+        ou /= len, ov /= len;
+        const int sx = std::abs(ou) >= std::abs(ov) ? (ou > 0 ? 1 : -1) : 0;
+        const int sy = sx == 0 ? (ov > 0 ? 1 : -1) : 0;
+        int missing = 0;
+        for (int x = p.x + sx, y = p.y + sy; missing < 3 && x >= 0 && y >= 0 && x < W && y < H;
+             x += sx, y += sy) {
+          const float z = depth.at<float>(y, x);
+          if (std::isfinite(z) && z > 0) break;
+          ++missing;
+        }
+        const double shift = 0.5 + 0.5 * missing;
+        ou *= shift, ov *= shift;
+      }
     }
     Eigen::Vector3d X;
     if (!ray_plane(p.x + ou, p.y + ov, cam, T, n, d, X)) continue;
     const double dist = horizontal(X - O, n).norm();
     if (on_border) {
       best_border = std::min(best_border, dist);
-    } else if (dist < best) {
+      continue;
+    }
+    edge_pts.push_back(X);
+    if (dist < best) {
       best = dist;
       best_X = X;
     }
@@ -183,6 +208,40 @@ PlaneEdge plane_contour(const cv::Mat& depth, const Blob& blob, const Camera& ca
   if (!std::isfinite(best)) {
     out.reason = "no support edge in view: only the image border bounds the support";
     return out;
+  }
+  // A straight edge (the usual shelf) is fitted as a line through the edge points within
+  // line_fit_radius_m of the nearest one: the distance is then measured to the line, which also spans a
+  // stretch of edge hidden by the object. A curved edge (large residual) keeps the nearest point.
+  if (cfg.line_fit_radius_m > 0) {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    std::vector<Eigen::Vector3d> near;
+    for (const auto& X : edge_pts)
+      if (horizontal(X - best_X, n).norm() <= cfg.line_fit_radius_m) near.push_back(X), mean += X;
+    if (near.size() >= 10) {
+      mean /= double(near.size());
+      Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+      for (const auto& X : near) {
+        const Eigen::Vector3d q = horizontal(X - mean, n);
+        C.noalias() += q * q.transpose();
+      }
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+      const Eigen::Vector3d dir = es.eigenvectors().col(2);  // along the edge
+      double ss = 0, tmin = 1e9, tmax = -1e9;
+      for (const auto& X : near) {
+        const Eigen::Vector3d q = horizontal(X - mean, n);
+        const double t = q.dot(dir);
+        ss += (q - t * dir).squaredNorm();
+        tmin = std::min(tmin, t), tmax = std::max(tmax, t);
+      }
+      const double rms = std::sqrt(ss / double(near.size()));
+      const Eigen::Vector3d qo = horizontal(O - mean, n);
+      const double to = qo.dot(dir);
+      if (rms <= cfg.line_fit_max_rms_m && to >= tmin && to <= tmax) {
+        const Eigen::Vector3d foot = mean + to * dir;
+        const double dl = horizontal(foot - O, n).norm();
+        if (dl <= best) best = dl, best_X = foot;
+      }
+    }
   }
   out.edge_point = best_X;
   out.distance_m = best;

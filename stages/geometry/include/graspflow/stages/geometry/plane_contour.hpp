@@ -3,15 +3,19 @@
 // 1. Support height: the plane (when given and valid), else support_height_m (horizontal plane z = h),
 //    else automatic: the median world height of the valid depth pixels in a ring around the object's blob.
 // 2. Support mask: the pixels whose world point lies within height_tolerance_m of the support plane; the
-//    object's own pixels are added (it stands on the support and hides it); a morphological open + close of
-//    cleanup_px removes speckle without moving straight edges.
+//    object's own pixels are added (it stands on the support and hides it); a morphological close + open of
+//    cleanup_px bridges missing-depth seams and removes speckle without moving straight edges.
 // 3. Border following (cv::findContours) of the support region that holds the object; every contour pixel
-//    that is not on the image border is an edge candidate, placed half a pixel outwards (between the last
-//    support pixel and the first non-support pixel) and intersected with the support plane along its ray.
+//    that is not on the image border is an edge candidate, placed half-way between it and the first pixel
+//    outwards known not to be support (a run of up to 3 missing-depth pixels is split in the middle), and
+//    intersected with the support plane along its ray.
 // 4. The nearest candidate to the object centre (horizontal distance, i.e. within the support plane) is the
-//    edge point; outward = unit vector from the object to it; feasible = distance_m <= d_max_m; the approach
-//    pose stands approach_distance_m beyond the edge along outward, at the object's height, facing the
-//    object (body x towards it, yaw = approach_yaw_deg).
+//    edge point (the object's own outline is an occlusion and never a candidate); when the candidates within
+//    line_fit_radius_m of it lie on a straight line (rms <= line_fit_max_rms_m), the foot of the
+//    perpendicular from the object onto that line replaces it (exact for a straight shelf edge, also where
+//    the object hides the edge); outward = unit vector from the object to it; feasible = distance_m <=
+//    d_max_m; the approach pose stands approach_distance_m beyond the edge along outward, at the object's
+//    height, facing the object (body x towards it, yaw = approach_yaw_deg).
 // The image border is not a shelf edge: when only the image border bounds the support, or the border lies
 // nearer to the object than every visible edge (the true nearest edge may be out of view), the result is
 // invalid with a reason.
@@ -33,8 +37,10 @@ struct PlaneContourConfig {
   double approach_distance_m = 0.7;
   int window_px = 2;   // median window for the object centre's depth
   int ring_px = 12;    // width of the ring around the blob for the automatic support height
-  int cleanup_px = 2;  // radius of the open + close on the support mask (0 = none)
+  int cleanup_px = 2;  // radius of the close + open on the support mask (0 = none)
   int min_support_px = 200;
+  double line_fit_radius_m = 0.10;    // straight-edge fit around the nearest edge point (0 = none)
+  double line_fit_max_rms_m = 0.003;  // the edge counts as straight when the fit's rms is below this
 };
 
 // `object` (optional): the object's world position (e.g. a centroid); default the back-projected blob centre.
