@@ -112,7 +112,8 @@ GF_REGISTER_PORT_TYPE(PlaneEdge, "plane_edge", "support edge nearest the object,
                                                 {"feasible", e.feasible},
                                                 {"support_height_m", e.support_height_m},
                                                 {"approach", to_json(e.approach)},
-                                                {"approach_yaw_deg", e.approach_yaw_deg}},
+                                                {"approach_yaw_deg", e.approach_yaw_deg},
+                                                {"d_max_m", e.d_max_m}},
                                            e.reason);
                       });
 GF_REGISTER_PORT_TYPE(Verdict, "verdict", "verify's decision: may a grasp be planned on this blob",

@@ -91,11 +91,13 @@ Grasp plan_side(const PoseEstimatorInputs& in, const PoseEstimatorConfig& cfg) {
   if (!in.plane_edge) return refuse("standing object but no plane edge reached the planner");
   const PlaneEdge& e = *in.plane_edge;
   if (!e.valid) return refuse("plane edge: " + (e.reason.empty() ? std::string("not found") : e.reason));
-  if (!e.feasible)
+  if (!e.feasible) {
+    if (!e.reason.empty()) return refuse("side grasp infeasible: " + e.reason);
+    if (e.d_max_m > 0)
+      return refuse(fmt("side grasp infeasible: distance %.2f m > d_max %.2f m", e.distance_m, e.d_max_m));
     return refuse(
-        e.reason.empty()
-            ? fmt("side grasp infeasible: object %.3f m from the support edge, beyond d_max", e.distance_m)
-            : "side grasp infeasible: " + e.reason);
+        fmt("side grasp infeasible: object %.3f m from the support edge, beyond d_max", e.distance_m));
+  }
 
   Grasp g;
   g.mode = Grasp::Side;

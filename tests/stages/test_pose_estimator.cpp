@@ -167,6 +167,11 @@ TEST(PoseEstimator, SideGraspInfeasibleCarriesTheEdgeReason) {
   EXPECT_EQ(g.mode, gf::Grasp::None);
   EXPECT_EQ(g.reason, "side grasp infeasible: distance 0.23 m > d_max 0.15 m");
 
+  in.plane_edge->reason.clear();  // plane_contour leaves it empty and records its d_max
+  in.plane_edge->d_max_m = 0.15;
+  g = gf::estimate_grasp(in, {});
+  EXPECT_EQ(g.reason, "side grasp infeasible: distance 0.23 m > d_max 0.15 m");
+
   in.plane_edge = gf::PlaneEdge{};
   in.plane_edge->reason = "plane not found";
   g = gf::estimate_grasp(in, {});

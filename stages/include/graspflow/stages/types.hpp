@@ -116,6 +116,7 @@ struct PlaneEdge {
   Eigen::Isometry3d approach = Eigen::Isometry3d::Identity();  // T_world_body for the side approach
   double approach_yaw_deg = 0;
   std::string reason;
+  double d_max_m = 0;  // the reach `feasible` was decided against (0 = not recorded)
 };
 
 // `verdict`: the verify stage's decision about a blob.
