@@ -117,9 +117,10 @@ TEST(PlaneContour, ShelfEdgeWithSimulatorKinectNoise) {
     }
     const double err = std::abs(e.distance_m - truth);
     if (err > 0.004)
-      std::printf("  trial %d: truth %.4f found %.4f, edge point (%.3f %.3f %.3f), object (%.3f %.3f), h %.3f\n", i,
-                  truth, e.distance_m, e.edge_point.x(), e.edge_point.y(), e.edge_point.z(), o.position.x(),
-                  o.position.y(), e.support_height_m);
+      std::printf(
+          "  trial %d: truth %.4f found %.4f, edge point (%.3f %.3f %.3f), object (%.3f %.3f), h %.3f\n", i,
+          truth, e.distance_m, e.edge_point.x(), e.edge_point.y(), e.edge_point.z(), o.position.x(),
+          o.position.y(), e.support_height_m);
     worst = std::max(worst, err);
     mean += err / n;
     right += e.feasible == (truth <= 0.15);
@@ -131,6 +132,37 @@ TEST(PlaneContour, ShelfEdgeWithSimulatorKinectNoise) {
   EXPECT_EQ(valid, n);
   EXPECT_LE(worst, 0.005);
   EXPECT_EQ(right, n);
+}
+
+// A round table (r 0.4 m): the edge is curved, the straight-line fit is refused (rms above 3 mm over
+// +-10 cm of arc), and the nearest edge point is used: error <= 0.5 cm over 20 trials.
+TEST(PlaneContour, RoundTableCurvedEdge) {
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> ang(-3.14159, 3.14159), dist(0.06, 0.25), ua(0.6, 0.9);
+  double worst = 0, dir_mean = 0, dir_max = 0;
+  for (int i = 0; i < 20; ++i) {
+    const Camera cam;
+    synth::Scene sc;
+    sc.cylinders.push_back({{0, 0, 0.4}, {0, 0, 1}, 0.4, 0.8});  // the table, top at 0.8
+    const double a = ang(rng), d = dist(rng), rr = 0.4 - d;
+    const Eigen::Vector3d obj(rr * std::cos(a), rr * std::sin(a), 0.9);
+    sc.cylinders.push_back({obj, {0, 0, 1}, 0.04, 0.20});
+    const auto T =
+        synth::look_at({obj.x(), obj.y(), 0.8 + ua(rng)}, {obj.x(), obj.y(), 0}, Eigen::Vector3d::UnitX());
+    const synth::Render r = synth::render(sc, cam, T);
+    const PlaneEdge e = plane_contour(r.depth, synth::blob_of(r.mask(11)), cam, T, nullptr);
+    ASSERT_TRUE(e.valid) << "trial " << i << ": " << e.reason;
+    worst = std::max(worst, std::abs(e.distance_m - d));
+    const double de = synth::angle_deg(e.outward, {std::cos(a), std::sin(a), 0});
+    dir_mean += de / 20;
+    dir_max = std::max(dir_max, de);
+  }
+  // The outward direction is reported, not held to the shelf's 1 deg: on a curve the distance is flat around
+  // the nearest point, so a pixel along the arc turns the direction by atan(px / distance).
+  std::printf(
+      "round table: edge distance error max %.2f mm; outward direction error mean %.2f max %.2f deg\n",
+      worst * 1e3, dir_mean, dir_max);
+  EXPECT_LE(worst, 0.005);
 }
 
 // The support height from a fitted plane, from the param, and automatic agree.
