@@ -6,11 +6,14 @@
 //   initial centroid, circularity, verify) ->
 //     top:  TOP_ALIGN (yaw the gripper axis onto the fitted cylinder axis) -> TOP_PLAN (top_grasp again:
 //           grasp centroid + verify) -> GRASP
-//     side: SIDE_EDGE (graphs/side_grasp.json: plane edge distance vs d_max, approach pose) -> SIDE_APPROACH
-//           (0.7 m from the edge at object height) -> SIDE_CLIMB (1 m) -> SIDE_ROLL (90 deg into horizontal
-//           mode) -> SIDE_FACE (yaw to face the object) -> SIDE_DESCEND -> SIDE_PLAN (side_grasp on the
-//           forward view: grasp centroid + verify; the plan combines it with the edge found from above
-//           through pose_estimator) -> GRASP
+//     side: SIDE_EDGE (graphs/side_grasp.json: plane edge distance vs d_max, approach pose; near the
+//           threshold it looks once more from a pose shifted outwards past the object, because from straight
+//           above a standing object's silhouette can overhang an edge it stands close to: the edge line is
+//           taken from that view, the object's axis from the cap centroid seen straight above) ->
+//           SIDE_APPROACH (0.7 m from the edge at object height) -> SIDE_CLIMB (1 m) -> SIDE_ROLL (90 deg
+//           into horizontal mode) -> SIDE_FACE (yaw to face the object) -> SIDE_DESCEND -> SIDE_PLAN
+//           (side_grasp on the forward view: grasp centroid + verify; the plan combines it with the edge
+//           found from above through pose_estimator) -> GRASP
 //     neither: NOT_GRASPABLE (with the reason) -> back to DETECT at the same window
 //   GRASP (fly the gripper to the plan; success is judged against the simulator's ground truth) -> LEAVE
 //   (back to tricopter mode and scan altitude) -> DETECT ... after the last window: RETURN -> LAND -> DONE.
