@@ -60,6 +60,7 @@ TEST(PlaneContour, ShelfEdgeFiftyTrials) {
     worst = std::max(worst, err);
     mean += err / n;
     right += e.feasible == (y0 <= 0.15);
+    EXPECT_EQ(e.d_max_m, 0.15);  // recorded for the planner's refusal message
     feasible += y0 <= 0.15;
     EXPECT_NEAR(e.support_height_m, 0.8, 0.002);
     EXPECT_NEAR(e.edge_point.y(), 0, 0.005);

@@ -248,6 +248,7 @@ PlaneEdge plane_contour(const cv::Mat& depth, const Blob& blob, const Camera& ca
   const Eigen::Vector3d h = horizontal(best_X - O, n);
   out.outward = h.norm() > 1e-12 ? Eigen::Vector3d(h.normalized())
                                  : Eigen::Vector3d(horizontal(Eigen::Vector3d::UnitX(), n).normalized());
+  out.d_max_m = cfg.d_max_m;
   out.feasible = best <= cfg.d_max_m;
   Eigen::Vector3d pos = best_X + cfg.approach_distance_m * out.outward;
   pos.z() = O.z();
