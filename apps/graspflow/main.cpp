@@ -1,10 +1,17 @@
 // graspflow: run, inspect and check RGB-D perception graphs; simulate, fly and evaluate the grasp mission.
+#include <malloc.h>
+
 #include <iostream>
 
 #include "graspflow/cli.hpp"
 #include "graspflow/plugins/types.hpp"
 
 int main(int argc, char** argv) {
+  // Per-frame images (a 640x480 mask, depth, clouds) are freed and allocated again every frame. Keep
+  // them in the heap instead of returning them to the kernel: a fresh page costs ~10 us on a VM, so
+  // mmap-per-frame would dominate stages that take a fraction of a millisecond.
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   gf::ensure_port_types_registered();  // port type names for JSON output and errors
   CLI::App app{
       "graspflow: a dataflow runtime for RGB-D perception and grasp planning.\n"
