@@ -88,6 +88,11 @@ Figures run(gf::sim::DepthNoise noise, const std::vector<Trial>& set) {
       const double true_yaw = std::atan2(-out_dir.y(), -out_dir.x()) * 180 / M_PI;
       double dy = std::fmod(std::abs(grasp.yaw_deg - true_yaw), 360.0);
       f.approach_yaw_error.add(std::min(dy, 360 - dy));
+      if (std::min(dy, 360 - dy) > 1.0)
+        f.notes.push_back("approach yaw error " + std::to_string(std::min(dy, 360 - dy)) +
+                          " deg at d = " + std::to_string(truth) + " m; edge point error " +
+                          std::to_string((edge.edge_point - edge_point).head<2>().norm()) + " m, outward (" +
+                          std::to_string(edge.outward.x()) + ", " + std::to_string(edge.outward.y()) + ")");
       // 2D: across the approach direction (lateral + vertical); 3D: everything.
       const Eigen::Vector3d e = grasp.point - t.object;
       const Eigen::Vector3d along = -out_dir.normalized();
