@@ -6,9 +6,11 @@
 //   2. graphs/detect.json streamed over 300 simulated frames from an in-memory source (60 distinct frames of
 //      a scan, cycled; rendering is not part of the measurement), with 1 and then 2 threads: the ratio of
 //      the wall times (best of 5 each) is `pipelined_speedup_2threads`. The load average is recorded with
-//      it: on a machine whose cores are busy with other work the ratio says little.
+//      it: on a machine whose cores are busy with other work the ratio says little. top_grasp.json is
+//      streamed the same way (`top_grasp_pipelined_speedup_2threads`), a heavier graph per frame.
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <thread>
@@ -75,10 +77,10 @@ class ScanSource final : public gf::SourceStage {
   int64_t n_, i_ = 0;
 };
 
-// detect.json with its inputs wired to the in-memory source.
-gf::Graph streaming_detect() {
+// A shipped graph with its inputs wired to the in-memory source.
+gf::Graph streaming(const std::string& graph) {
   std::vector<gf::Diagnostic> diags;
-  gf::GraphSpec spec = gf::read_graph_file(GF_SOURCE_DIR "/graphs/detect.json", diags);
+  gf::GraphSpec spec = gf::read_graph_file(std::string(GF_SOURCE_DIR "/graphs/") + graph, diags);
   gf::load_plugins(spec, gf::testing::test_loader(), diags);
   gf::NodeSpec src;
   src.id = "source";
@@ -91,6 +93,22 @@ gf::Graph streaming_detect() {
   gf::validate(spec, gf::testing::test_registry(), diags);
   if (!diags.empty()) throw gf::ValidationError(diags);
   return gf::Graph::compile(spec, gf::testing::test_registry());
+}
+
+// CPU time over wall time of two threads that only spin for `seconds`: about 2 when the machine gives this
+// process two free cores, about 1 when other work holds one of them (then no 2-thread speed-up is possible).
+double available_parallelism(double seconds) {
+  const auto w0 = Clock::now();
+  const std::clock_t c0 = std::clock();
+  auto spin = [&] {
+    volatile double x = 0;
+    while (std::chrono::duration<double>(Clock::now() - w0).count() < seconds) x = x + 1;
+  };
+  std::thread a(spin), b(spin);
+  a.join();
+  b.join();
+  return double(std::clock() - c0) / CLOCKS_PER_SEC /
+         std::chrono::duration<double>(Clock::now() - w0).count();
 }
 
 double percentile(std::vector<double> v, double p) {
@@ -138,29 +156,45 @@ int main() {
     gf::testing::test_registry().add<ScanSource>();
     scan_frames();  // render before timing
     // Best of 5 per configuration, alternating, so a burst of load elsewhere on the machine hits both alike.
-    double wall[3] = {1e9, 1e9, 1e9};
-    uint64_t delivered[3] = {0, 0, 0};
-    for (int rep = 0; rep < 5; ++rep)
-      for (int threads : {1, 2}) {
-        gf::Graph g = streaming_detect();
-        gf::StreamOptions so;
-        so.threads = threads;
-        uint64_t n = 0;
-        const auto t0 = Clock::now();
-        g.stream(so, [&](const gf::Frame&) { ++n; });
-        wall[threads] = std::min(wall[threads], std::chrono::duration<double>(Clock::now() - t0).count());
-        delivered[threads] = n;
-      }
-    figures["detect_stream_frames"] = delivered[1];
-    figures["detect_stream_1thread_fps"] = double(delivered[1]) / wall[1];
-    figures["detect_stream_2threads_fps"] = double(delivered[2]) / wall[2];
-    figures["pipelined_speedup_2threads"] = wall[1] / wall[2];
+    // top_grasp.json streamed the same way shows what pipelining gives for a heavier graph.
+    for (const char* graph : {"detect.json", "top_grasp.json"}) {
+      double wall[3] = {1e9, 1e9, 1e9}, cpu[3] = {0, 0, 0};
+      uint64_t delivered[3] = {0, 0, 0};
+      for (int rep = 0; rep < 5; ++rep)
+        for (int threads : {1, 2}) {
+          gf::Graph g = streaming(graph);
+          gf::StreamOptions so;
+          so.threads = threads;
+          uint64_t n = 0;
+          const auto t0 = Clock::now();
+          const std::clock_t c0 = std::clock();
+          g.stream(so, [&](const gf::Frame&) { ++n; });
+          const double w = std::chrono::duration<double>(Clock::now() - t0).count();
+          if (w < wall[threads]) {
+            wall[threads] = w;
+            cpu[threads] = double(std::clock() - c0) / CLOCKS_PER_SEC;
+          }
+          delivered[threads] = n;
+        }
+      const std::string key = std::string(graph) == "detect.json" ? "detect_stream" : "top_grasp_stream";
+      figures[key + "_frames"] = delivered[1];
+      figures[key + "_1thread_fps"] = double(delivered[1]) / wall[1];
+      figures[key + "_2threads_fps"] = double(delivered[2]) / wall[2];
+      // Process CPU time over wall time of the 2-thread run: near 2 when both threads found a free core.
+      figures[key + "_2threads_cpu_per_wall"] = cpu[2] / wall[2];
+      if (key == "detect_stream")
+        figures["pipelined_speedup_2threads"] = wall[1] / wall[2];
+      else
+        figures["top_grasp_pipelined_speedup_2threads"] = wall[1] / wall[2];
+    }
   }
+
   // The machine's load while this ran: the 2-thread figure means little when the cores were busy elsewhere.
   std::ifstream loadavg("/proc/loadavg");
   double load1 = 0;
   if (loadavg >> load1) figures["graph_bench_loadavg_1min"] = load1;
   figures["graph_bench_hardware_threads"] = std::thread::hardware_concurrency();
+  figures["graph_bench_available_parallelism"] = available_parallelism(0.5);
   gf::bench::write_figures("bench_graph", figures);
   return 0;
 }
