@@ -16,6 +16,12 @@ std::string fmt(const char* f, double a, double b = 0) {
   return buf;
 }
 
+// How far below the threshold a cut blob's circularity must be to be called lying, and how much of a
+// circle its free contour must span to be called standing. Measured on 100 simulated poses (37 cut): no
+// wrong class, 22 refused; with 90 deg and no margin, 3 cut blobs were classified wrong.
+constexpr double kCutLyingMargin = 0.03;
+constexpr double kMinArcSpan = 150.0 * M_PI / 180.0;
+
 }  // namespace
 
 BlobClass classify_circularity(const Blobs& blobs, const CircularityConfig& cfg) {
@@ -51,15 +57,22 @@ BlobClass classify_circularity(const Blobs& blobs, const CircularityConfig& cfg)
     out.reason = cut + ": too little free contour to decide";
     return out;
   }
-  const bool fits_inside = b.area_px <= 1.1 * M_PI * (c.radius + 1) * (c.radius + 1);
-  if (c.rms <= std::max(1.0, 0.03 * c.radius) && c.span_rad >= M_PI / 2 && fits_inside &&
+  // The whole blob (its border-side points too) must lie inside the arc's circle: the rounded end of a
+  // lying cylinder seen obliquely is an arc too, but its body reaches far beyond that circle.
+  double reach = 0;
+  for (const auto& p : b.contour) reach = std::max(reach, std::hypot(p.x - c.center.x, p.y - c.center.y));
+  const bool fits_inside =
+      b.area_px <= 1.1 * M_PI * (c.radius + 1) * (c.radius + 1) && reach <= 1.08 * c.radius + 2;
+  if (c.rms <= std::max(1.0, 0.03 * c.radius) && c.span_rad >= kMinArcSpan && fits_inside &&
       c.radius <= 3 * size) {
     out.kind = BlobClass::Standing;
     out.reason = cut + fmt(": free contour is a circular arc (R = %.1f px, RMS %.2f px)", c.radius, c.rms);
     return out;
   }
   const bool straight = c.rms > std::max(1.5, 0.06 * c.radius) || c.radius > 3 * size;
-  if (straight && out.circularity < cfg.threshold) {
+  // A standing cylinder seen obliquely and cut by the border shows straight walls too: decide lying only
+  // when the visible part is clearly below the threshold, else leave it undecided.
+  if (straight && out.circularity < cfg.threshold - kCutLyingMargin) {
     out.kind = BlobClass::Lying;
     out.reason =
         cut + fmt(": free contour has straight edges (circle fit RMS %.1f px, R = %.0f px)", c.rms, c.radius);

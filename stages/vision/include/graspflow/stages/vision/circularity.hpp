@@ -7,12 +7,13 @@
 // Whole blob (no pixel within `border_margin_px` of the image border): C >= threshold -> Standing, else
 // Lying. Blob cut by the border: its C says little (a half disk has C = 0.75), so the decision uses the
 // part of the contour away from the border (the free contour):
-//   - it is a circular arc (circle fit RMS <= max(1 px, 3 % of R), spanning >= 90 degrees, and the blob
-//     fits inside that circle) -> Standing, reason "cut by the <side> border: free contour is a circular
-//     arc (R = 41.2 px)";
+//   - it is a circular arc (circle fit RMS <= max(1 px, 3 % of R), spanning >= 150 degrees, and every
+//     contour point, border side included, lies within 1.08 R + 2 px of its centre: the rounded end of a
+//     lying cylinder is an arc too, but the body reaches beyond the circle) -> Standing, reason "cut by the
+//     <side> border: free contour is a circular arc (R = 41.2 px)";
 //   - it is clearly not one (RMS > max(1.5 px, 6 % of R), or R > 3x the blob's size: straight edges) and
-//     the visible C is below the threshold -> Lying, reason "cut by the ... border: free contour has
-//     straight edges";
+//     the visible C is at least 0.03 below the threshold (a standing cylinder seen obliquely shows straight
+//     walls too) -> Lying, reason "cut by the ... border: free contour has straight edges";
 //   - otherwise Unknown with the reason.
 // No blob at `blob_index` -> Unknown, reason "no blob" (with the blobs' own reason).
 #pragma once
