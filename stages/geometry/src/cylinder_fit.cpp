@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 
+#include "msac.hpp"
 #include "rng.hpp"
 
 namespace gf::geometry {
@@ -184,25 +185,13 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
     Model m;
     if (!circle_from_two(a, P[i], N[i], P[j], N[j], 2 * cfg.distance_threshold_m, m)) continue;
     if (m.r < rmin || m.r > rmax) continue;
-    double cost = 0;
-    int inl = 0;
-    for (std::size_t k : sample) {
-      double res;
-      if (tester.test(m, P[k], N[k], res)) {
-        cost += res * res;
-        ++inl;
-      } else {
-        cost += thr2;
-      }
-    }
-    if (cost < best_cost) {
-      best_cost = cost;
+    const auto score = detail::msac_score(
+        sample, thr2, [&](std::size_t k, double& res) { return tester.test(m, P[k], N[k], res); });
+    if (score.cost < best_cost) {
+      best_cost = score.cost;
       best = m;
-      best_inl = inl;
-      const double w = double(inl) / double(sample.size());
-      const double miss = 1 - w * w;
-      needed = miss <= 1e-12 ? 1 : long(std::ceil(std::log(1 - cfg.confidence) / std::log(miss)));
-      needed = std::max<long>(needed, 8);
+      best_inl = score.inliers;
+      needed = detail::ransac_iterations(double(score.inliers) / double(sample.size()), 2, cfg.confidence);
     }
   }
   if (best_inl == 0) {

@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 
+#include "msac.hpp"
 #include "rng.hpp"
 
 namespace gf::geometry {
@@ -77,25 +78,13 @@ Plane fit_plane(const Points& cloud, const PlaneConfig& cfg, std::vector<std::si
     n /= len;
     if (check_tilt && std::abs(n.dot(expected)) < cos_tilt) continue;
     const PlaneModel m{n, -n.dot(a)};
-    double cost = 0;
-    int inl = 0;
-    for (std::size_t k : sample) {
-      double res;
-      if (is_inlier(m, k, res)) {
-        cost += res * res;
-        ++inl;
-      } else {
-        cost += thr2;
-      }
-    }
-    if (cost < best_cost) {
-      best_cost = cost;
+    const auto score =
+        detail::msac_score(sample, thr2, [&](std::size_t k, double& res) { return is_inlier(m, k, res); });
+    if (score.cost < best_cost) {
+      best_cost = score.cost;
       best = m;
-      best_inl = inl;
-      const double w = double(inl) / double(sample.size());
-      const double miss = 1 - w * w * w;
-      needed = std::max<long>(
-          8, miss <= 1e-12 ? 1 : long(std::ceil(std::log(1 - cfg.confidence) / std::log(miss))));
+      best_inl = score.inliers;
+      needed = detail::ransac_iterations(double(score.inliers) / double(sample.size()), 3, cfg.confidence);
     }
   }
   if (best_inl == 0) {
