@@ -47,8 +47,11 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   fs::rename(tmp, p);
 }
 
-Progress::Progress(std::string label) : label_(std::move(label)), tty_(::isatty(2)), start_(std::chrono::steady_clock::now()) {}
-Progress::~Progress() { done(); }
+Progress::Progress(std::string label)
+    : label_(std::move(label)), tty_(::isatty(2)), start_(std::chrono::steady_clock::now()) {}
+Progress::~Progress() {
+  done();
+}
 
 void Progress::update(uint64_t done, int64_t total) {
   if (!tty_) return;

@@ -35,11 +35,15 @@ Registrar reg("dot", "Print a graph as Graphviz DOT (ports and types on the edge
                             << "  edge [fontname=\"Helvetica\", fontsize=9];\n";
                   std::map<std::string, std::string> input_type(spec.inputs.begin(), spec.inputs.end());
                   for (const auto& [name, type] : spec.inputs)
-                    std::cout << "  " << q("in:" + name) << " [shape=cds, style=filled, fillcolor=\"#e8f0fe\", label=" << q(name + "\\n" + type) << "];\n";
+                    std::cout << "  " << q("in:" + name)
+                              << " [shape=cds, style=filled, fillcolor=\"#e8f0fe\", label="
+                              << q(name + "\\n" + type) << "];\n";
                   for (const auto& n : spec.nodes) {
                     const auto* e = rt.registry.find(n.stage);
                     std::cout << "  " << q(n.id) << " [shape=box, style=\"rounded,filled\", fillcolor="
-                              << (e->contract.source ? "\"#fde7c8\"" : e->contract.stateful ? "\"#f3e5f5\"" : "\"#eeeeee\"")
+                              << (e->contract.source     ? "\"#fde7c8\""
+                                  : e->contract.stateful ? "\"#f3e5f5\""
+                                                         : "\"#eeeeee\"")
                               << ", label=" << q(n.id + "\\n(" + n.stage + ")") << "];\n";
                   }
                   for (const auto& n : spec.nodes) {
@@ -54,8 +58,11 @@ Registrar reg("dot", "Print a graph as Graphviz DOT (ports and types on the edge
                   }
                   for (const auto& [name, ref] : spec.outputs) {
                     auto [id, p] = split_ref(ref);
-                    std::cout << "  " << q("out:" + name) << " [shape=cds, style=filled, fillcolor=\"#e6f4ea\", label=" << q(name) << "];\n";
-                    std::cout << "  " << q(p.empty() ? "in:" + id : id) << " -> " << q("out:" + name) << " [label=" << q(p) << "];\n";
+                    std::cout << "  " << q("out:" + name)
+                              << " [shape=cds, style=filled, fillcolor=\"#e6f4ea\", label=" << q(name)
+                              << "];\n";
+                    std::cout << "  " << q(p.empty() ? "in:" + id : id) << " -> " << q("out:" + name)
+                              << " [label=" << q(p) << "];\n";
                   }
                   std::cout << "}\n";
                   return kOk;

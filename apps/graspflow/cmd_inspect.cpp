@@ -6,22 +6,31 @@
 namespace gf::cli {
 namespace {
 
-std::string fmt_default(const ParamSpec& p) { return p.default_value.dump(); }
+std::string fmt_default(const ParamSpec& p) {
+  return p.default_value.dump();
+}
 
 void print_stage(const StageEntry& e, bool full) {
   const Contract& c = e.contract;
   if (!full) {
-    std::cout << "  " << c.name << std::string(c.name.size() < 20 ? 20 - c.name.size() : 1, ' ') << c.doc.substr(0, c.doc.find('\n')) << "\n";
+    std::cout << "  " << c.name << std::string(c.name.size() < 20 ? 20 - c.name.size() : 1, ' ')
+              << c.doc.substr(0, c.doc.find('\n')) << "\n";
     return;
   }
   std::cout << c.name << "\n  " << c.doc << "\n";
-  std::cout << "  plugin: " << (e.plugin.empty() ? "(built in)" : e.plugin) << "  file: " << e.plugin_file << "\n";
-  std::cout << "  kind: " << (c.source ? "source" : c.stateful ? "stateful (runs serially, in timestamp order)" : "stateless (may run on several frames at once)") << "\n";
+  std::cout << "  plugin: " << (e.plugin.empty() ? "(built in)" : e.plugin) << "  file: " << e.plugin_file
+            << "\n";
+  std::cout << "  kind: "
+            << (c.source     ? "source"
+                : c.stateful ? "stateful (runs serially, in timestamp order)"
+                             : "stateless (may run on several frames at once)")
+            << "\n";
   auto ports = [](const char* title, const std::vector<PortSpec>& v) {
     std::cout << "  " << title << ":\n";
     if (v.empty()) std::cout << "    (none)\n";
     for (const auto& p : v)
-      std::cout << "    " << p.name << " : " << p.type << (p.optional ? " (optional)" : "") << "  " << p.doc << "\n";
+      std::cout << "    " << p.name << " : " << p.type << (p.optional ? " (optional)" : "") << "  " << p.doc
+                << "\n";
   };
   ports("inputs", c.inputs);
   ports("outputs", c.outputs);
@@ -36,7 +45,8 @@ void print_stage(const StageEntry& e, bool full) {
   }
 }
 
-Registrar reg("inspect", "List the stages of every plugin found, with ports, types, params, defaults, ranges and docs",
+Registrar reg("inspect",
+              "List the stages of every plugin found, with ports, types, params, defaults, ranges and docs",
               [](CLI::App& app) -> Action {
                 struct Opts {
                   std::string stage;
@@ -44,17 +54,21 @@ Registrar reg("inspect", "List the stages of every plugin found, with ports, typ
                   PluginOptions plugins;
                 };
                 auto o = std::make_shared<Opts>();
-                app.add_option("stage", o->stage, "Show one stage in full (default: list all, one line each)");
+                app.add_option("stage", o->stage,
+                               "Show one stage in full (default: list all, one line each)");
                 app.add_flag("--json", o->json, "Print machine-readable JSON");
                 o->plugins.add_to(app);
-                app.footer("Plugins are searched in --plugin-path, GRASPFLOW_PLUGIN_PATH, then the build and install folders.");
+                app.footer(
+                    "Plugins are searched in --plugin-path, GRASPFLOW_PLUGIN_PATH, then the build and "
+                    "install folders.");
                 return [o] {
                   Runtime rt(o->plugins);
                   auto errors = rt.loader.load_all();
                   for (const auto& e : errors) std::cerr << "warning: " << e << "\n";
                   const auto& reg = rt.registry;
                   if (!o->stage.empty() && !reg.find(o->stage)) {
-                    std::cerr << "error: unknown stage `" << o->stage << "`; " << suggest(o->stage, reg.names(), "stages") << "\n";
+                    std::cerr << "error: unknown stage `" << o->stage << "`; "
+                              << suggest(o->stage, reg.names(), "stages") << "\n";
                     return kInvalidInput;
                   }
                   if (o->json) {
@@ -82,7 +96,8 @@ Registrar reg("inspect", "List the stages of every plugin found, with ports, typ
                     std::cout << pname << " " << lp.version << "  (" << lp.file << ")\n";
                     for (const auto& s : lp.stages) print_stage(*reg.find(s), false);
                   }
-                  std::cout << "\n" << reg.entries().size() << " stages in " << rt.loader.loaded().size()
+                  std::cout << "\n"
+                            << reg.entries().size() << " stages in " << rt.loader.loaded().size()
                             << " plugins; `graspflow inspect STAGE` shows one in full.\n";
                   return kOk;
                 };

@@ -12,7 +12,9 @@ namespace gf::cli {
 namespace {
 
 std::atomic<bool> g_interrupted{false};
-extern "C" void on_sigint(int) { g_interrupted = true; }
+extern "C" void on_sigint(int) {
+  g_interrupted = true;
+}
 
 Json encode(const Packet& p) {
   if (p.empty()) return nullptr;
@@ -23,7 +25,8 @@ Json encode(const Packet& p) {
 }
 
 Registrar reg(
-    "run", "Run a graph over a stream (TUM RGB-D folder, PCD file or folder, world file) and print its outputs",
+    "run",
+    "Run a graph over a stream (TUM RGB-D folder, PCD file or folder, world file) and print its outputs",
     [](CLI::App& app) -> Action {
       struct Opts {
         std::string graph, stream, source, out, trace;
@@ -34,22 +37,31 @@ Registrar reg(
       };
       auto o = std::make_shared<Opts>();
       app.add_option("graph", o->graph, "Graph file")->required();
-      app.add_option("--stream", o->stream,
-                     "What to read: a TUM RGB-D folder (rgb.txt, depth.txt), an organized .pcd file or a folder "
-                     "of them, or a world .json (simulated). Omit when the graph has a source node of its own");
-      app.add_option("--source", o->source, "Source stage to read --stream with (default: chosen from what PATH holds)");
+      app.add_option(
+          "--stream", o->stream,
+          "What to read: a TUM RGB-D folder (rgb.txt, depth.txt), an organized .pcd file or a folder "
+          "of them, or a world .json (simulated). Omit when the graph has a source node of its own");
+      app.add_option("--source", o->source,
+                     "Source stage to read --stream with (default: chosen from what PATH holds)");
       app.add_option("--out", o->out,
                      "Folder for outputs.jsonl, summary.json and sink files (default: JSON Lines on stdout)");
-      app.add_option("--set", o->sets, "Override a param: node.param=VALUE (VALUE is JSON; the source node is `source`)")->expected(1)->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-      app.add_option("--threads", o->threads, "Worker threads for the streaming pipeline")->check(CLI::Range(1, 256));
+      app.add_option("--set", o->sets,
+                     "Override a param: node.param=VALUE (VALUE is JSON; the source node is `source`)")
+          ->expected(1)
+          ->allow_extra_args(false)
+          ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+      app.add_option("--threads", o->threads, "Worker threads for the streaming pipeline")
+          ->check(CLI::Range(1, 256));
       app.add_flag("--profile", o->profile, "Print the per-node latency table after the run");
-      app.add_option("--trace", o->trace, "Write a Chrome trace-event JSON file (open it in ui.perfetto.dev)");
+      app.add_option("--trace", o->trace,
+                     "Write a Chrome trace-event JSON file (open it in ui.perfetto.dev)");
       app.add_flag("-q,--quiet", o->quiet, "No run summary on stderr");
       o->plugins.add_to(app);
       app.footer(
           "Examples:\n"
           "  graspflow run graphs/detect.json --stream out/sim_stream --profile\n"
-          "  graspflow run graphs/top_grasp.json --stream rec/ --set red.hue=[170,10] --threads 2 --out out/run1");
+          "  graspflow run graphs/top_grasp.json --stream rec/ --set red.hue=[170,10] --threads 2 --out "
+          "out/run1");
       return [o] {
         Runtime rt(o->plugins);
         std::vector<Diagnostic> diags;
@@ -65,7 +77,8 @@ Registrar reg(
         }
         Graph g = Graph::compile(spec, rt.registry);
         if (!g.has_source()) {
-          std::cerr << "error: graph `" << o->graph << "` has no source node; give it a stream with --stream PATH\n";
+          std::cerr << "error: graph `" << o->graph
+                    << "` has no source node; give it a stream with --stream PATH\n";
           return kUsage;
         }
         g.profiler().enable_trace(!o->trace.empty());
@@ -108,14 +121,16 @@ Registrar reg(
                     << g.profiler().dropped_total() << " dropped";
           std::string why;
           for (const auto& n : g.profiler().stats())
-            for (const auto& [r, c] : n.dropped) why += (why.empty() ? "" : ", ") + n.node + ": " + r + " " + std::to_string(c);
+            for (const auto& [r, c] : n.dropped)
+              why += (why.empty() ? "" : ", ") + n.node + ": " + r + " " + std::to_string(c);
           if (!why.empty()) std::cerr << " (" << why << ")";
           std::cerr << "; " << sum.wall_s << " s";
           if (sum.wall_s > 0) std::cerr << ", " << double(sum.frames) / sum.wall_s << " frames/s";
           if (sum.cancelled) std::cerr << "; interrupted";
           std::cerr << "\n";
           if (!o->out.empty()) std::cerr << "run: wrote " << o->out << "/outputs.jsonl and summary.json\n";
-          if (!o->trace.empty()) std::cerr << "run: trace in " << o->trace << " (open it in ui.perfetto.dev)\n";
+          if (!o->trace.empty())
+            std::cerr << "run: trace in " << o->trace << " (open it in ui.perfetto.dev)\n";
         }
         if (o->profile) std::cerr << g.profiler().table();
         return sum.cancelled ? 130 : kOk;

@@ -6,44 +6,49 @@
 namespace gf::cli {
 namespace {
 
-Registrar reg("validate", "Check graph files completely: every error at once, with file, JSON pointer and node",
-              [](CLI::App& app) -> Action {
-                struct Opts {
-                  std::vector<std::string> graphs, sets;
-                  bool json = false;
-                  PluginOptions plugins;
-                };
-                auto o = std::make_shared<Opts>();
-                app.add_option("graphs", o->graphs, "Graph files")->required()->type_name("GRAPH");
-                app.add_option("--set", o->sets, "Override a param before validating: node.param=VALUE (JSON)")->expected(1)->allow_extra_args(false)->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-                app.add_flag("--json", o->json, "Print {file: [errors]} as JSON");
-                o->plugins.add_to(app);
-                return [o] {
-                  Runtime rt(o->plugins);
-                  bool all_ok = true;
-                  Json out = Json::object();
-                  for (const auto& g : o->graphs) {
-                    std::vector<Diagnostic> diags;
-                    GraphSpec spec = read_graph_file(g, diags);
-                    for (const auto& s : o->sets) apply_override(spec, s, diags);
-                    load_plugins(spec, rt.loader, diags);
-                    validate(spec, rt.registry, diags);
-                    all_ok = all_ok && diags.empty();
-                    if (o->json) {
-                      Json a = Json::array();
-                      for (const auto& d : diags)
-                        a.push_back({{"file", d.file}, {"pointer", d.pointer}, {"node", d.node}, {"message", d.message}});
-                      out[g] = a;
-                    } else if (diags.empty()) {
-                      std::cout << g << ": ok\n";
-                    } else {
-                      std::cout << format(diags);
-                    }
-                  }
-                  if (o->json) std::cout << out.dump(2) << "\n";
-                  return all_ok ? kOk : kInvalidInput;
-                };
-              });
+Registrar reg(
+    "validate", "Check graph files completely: every error at once, with file, JSON pointer and node",
+    [](CLI::App& app) -> Action {
+      struct Opts {
+        std::vector<std::string> graphs, sets;
+        bool json = false;
+        PluginOptions plugins;
+      };
+      auto o = std::make_shared<Opts>();
+      app.add_option("graphs", o->graphs, "Graph files")->required()->type_name("GRAPH");
+      app.add_option("--set", o->sets, "Override a param before validating: node.param=VALUE (JSON)")
+          ->expected(1)
+          ->allow_extra_args(false)
+          ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+      app.add_flag("--json", o->json, "Print {file: [errors]} as JSON");
+      o->plugins.add_to(app);
+      return [o] {
+        Runtime rt(o->plugins);
+        bool all_ok = true;
+        Json out = Json::object();
+        for (const auto& g : o->graphs) {
+          std::vector<Diagnostic> diags;
+          GraphSpec spec = read_graph_file(g, diags);
+          for (const auto& s : o->sets) apply_override(spec, s, diags);
+          load_plugins(spec, rt.loader, diags);
+          validate(spec, rt.registry, diags);
+          all_ok = all_ok && diags.empty();
+          if (o->json) {
+            Json a = Json::array();
+            for (const auto& d : diags)
+              a.push_back(
+                  {{"file", d.file}, {"pointer", d.pointer}, {"node", d.node}, {"message", d.message}});
+            out[g] = a;
+          } else if (diags.empty()) {
+            std::cout << g << ": ok\n";
+          } else {
+            std::cout << format(diags);
+          }
+        }
+        if (o->json) std::cout << out.dump(2) << "\n";
+        return all_ok ? kOk : kInvalidInput;
+      };
+    });
 
 }  // namespace
 }  // namespace gf::cli

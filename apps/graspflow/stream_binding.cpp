@@ -9,10 +9,12 @@ namespace gf::cli {
 std::string pick_source(const std::string& path, std::vector<Diagnostic>& diags) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) {
-    if (fs::exists(fs::path(path) / "rgb.txt", ec) || fs::exists(fs::path(path) / "depth.txt", ec)) return "tum_source";
+    if (fs::exists(fs::path(path) / "rgb.txt", ec) || fs::exists(fs::path(path) / "depth.txt", ec))
+      return "tum_source";
     for (const auto& e : fs::directory_iterator(path, ec))
       if (e.path().extension() == ".pcd") return "pcd_source";
-    diags.push_back({path, "--stream", "", "folder holds neither rgb.txt/depth.txt (TUM RGB-D) nor .pcd files"});
+    diags.push_back(
+        {path, "--stream", "", "folder holds neither rgb.txt/depth.txt (TUM RGB-D) nor .pcd files"});
     return "";
   }
   if (!fs::exists(path, ec)) {
@@ -22,18 +24,20 @@ std::string pick_source(const std::string& path, std::vector<Diagnostic>& diags)
   auto ext = fs::path(path).extension().string();
   if (ext == ".pcd") return "pcd_source";
   if (ext == ".json") return "sim_source";
-  diags.push_back({path, "--stream", "",
-                   "cannot tell what this is: expected a TUM RGB-D folder, a .pcd file or folder, or a world .json; "
-                   "name the source with --source STAGE"});
+  diags.push_back(
+      {path, "--stream", "",
+       "cannot tell what this is: expected a TUM RGB-D folder, a .pcd file or folder, or a world .json; "
+       "name the source with --source STAGE"});
   return "";
 }
 
-void bind_stream(GraphSpec& spec, const std::string& path, const std::string& source_stage, PluginLoader& loader,
-                 std::vector<Diagnostic>& diags) {
+void bind_stream(GraphSpec& spec, const std::string& path, const std::string& source_stage,
+                 PluginLoader& loader, std::vector<Diagnostic>& diags) {
   const Registry& reg = loader.registry();
   for (const auto& n : spec.nodes)
     if (const auto* e = reg.find(n.stage); e && e->contract.source) {
-      diags.push_back({spec.file, n.pointer, n.id, "graph has a source node of its own; run it without --stream"});
+      diags.push_back(
+          {spec.file, n.pointer, n.id, "graph has a source node of its own; run it without --stream"});
       return;
     }
   std::string stage = source_stage.empty() ? pick_source(path, diags) : source_stage;
@@ -50,13 +54,17 @@ void bind_stream(GraphSpec& spec, const std::string& path, const std::string& so
   }
   const StageEntry* src = reg.find(stage);
   if (!src || !src->contract.source) {
-    diags.push_back({"", "--source", "", "`" + stage + "` is not a source stage; " +
-                                             suggest(stage, [&] {
-                                               std::vector<std::string> v;
-                                               for (const auto& [n, e] : reg.entries())
-                                                 if (e.contract.source) v.push_back(n);
-                                               return v;
-                                             }(), "source stages")});
+    diags.push_back({"", "--source", "",
+                     "`" + stage + "` is not a source stage; " +
+                         suggest(
+                             stage,
+                             [&] {
+                               std::vector<std::string> v;
+                               for (const auto& [n, e] : reg.entries())
+                                 if (e.contract.source) v.push_back(n);
+                               return v;
+                             }(),
+                             "source stages")});
     return;
   }
   NodeSpec s;
@@ -88,8 +96,8 @@ void bind_stream(GraphSpec& spec, const std::string& path, const std::string& so
     std::string p = provider(name);
     if (p.empty()) {
       diags.push_back({spec.file, "/inputs/" + name, "",
-                       "graph input `" + name + "` (" + type + ") is not provided by source `" + stage + "`; " +
-                           suggest(name, src->contract.output_names(), "outputs of " + stage)});
+                       "graph input `" + name + "` (" + type + ") is not provided by source `" + stage +
+                           "`; " + suggest(name, src->contract.output_names(), "outputs of " + stage)});
       continue;
     }
     rewire[name] = p;

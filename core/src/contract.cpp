@@ -8,28 +8,39 @@ namespace gf {
 
 const char* to_string(ParamKind kind) {
   switch (kind) {
-    case ParamKind::Bool: return "bool";
-    case ParamKind::Int: return "int";
-    case ParamKind::Double: return "double";
-    case ParamKind::String: return "string";
-    case ParamKind::Choice: return "choice";
-    case ParamKind::IntRange: return "int_range";
-    case ParamKind::DoubleRange: return "double_range";
-    case ParamKind::DoubleVec: return "double_vec";
+    case ParamKind::Bool:
+      return "bool";
+    case ParamKind::Int:
+      return "int";
+    case ParamKind::Double:
+      return "double";
+    case ParamKind::String:
+      return "string";
+    case ParamKind::Choice:
+      return "choice";
+    case ParamKind::IntRange:
+      return "int_range";
+    case ParamKind::DoubleRange:
+      return "double_range";
+    case ParamKind::DoubleVec:
+      return "double_vec";
   }
   return "?";
 }
 
 static std::string num(double v) {
   std::ostringstream o;
-  if (std::isfinite(v) && std::floor(v) == v && std::fabs(v) < 1e15) o << static_cast<long long>(v);
-  else o << v;
+  if (std::isfinite(v) && std::floor(v) == v && std::fabs(v) < 1e15)
+    o << static_cast<long long>(v);
+  else
+    o << v;
   return o.str();
 }
 
 static bool is_integer(const Json& v) {
   if (v.is_number_integer()) return true;
-  return v.is_number_float() && std::isfinite(v.get<double>()) && std::floor(v.get<double>()) == v.get<double>();
+  return v.is_number_float() && std::isfinite(v.get<double>()) &&
+         std::floor(v.get<double>()) == v.get<double>();
 }
 
 std::string ParamSpec::describe_range() const {
@@ -45,8 +56,10 @@ std::string ParamSpec::describe_range() const {
 std::string ParamSpec::check(const Json& v) const {
   auto bounds = [&](double x) -> std::string {
     if (!std::isfinite(x)) return "expected a finite number, got " + v.dump();
-    if (min && x < *min) return num(x) + " is below the minimum " + num(*min) + " (range " + describe_range() + ")";
-    if (max && x > *max) return num(x) + " is above the maximum " + num(*max) + " (range " + describe_range() + ")";
+    if (min && x < *min)
+      return num(x) + " is below the minimum " + num(*min) + " (range " + describe_range() + ")";
+    if (max && x > *max)
+      return num(x) + " is above the maximum " + num(*max) + " (range " + describe_range() + ")";
     return "";
   };
   switch (kind) {
@@ -75,8 +88,7 @@ std::string ParamSpec::check(const Json& v) const {
           return std::string("expected [lo, hi] of ") + (ints ? "integers" : "numbers") + ", got " + v.dump();
         if (auto b = bounds(e.get<double>()); !b.empty()) return b;
       }
-      if (ordered && v[0].get<double>() > v[1].get<double>())
-        return "expected lo <= hi, got " + v.dump();
+      if (ordered && v[0].get<double>() > v[1].get<double>()) return "expected lo <= hi, got " + v.dump();
       return "";
     }
     case ParamKind::DoubleVec: {
@@ -196,14 +208,18 @@ Json Contract::to_json() const {
   Json j{{"name", name}, {"doc", doc}, {"stateful", stateful}, {"source", source}};
   auto ports = [](const std::vector<PortSpec>& v) {
     Json a = Json::array();
-    for (const auto& p : v) a.push_back({{"name", p.name}, {"type", p.type}, {"optional", p.optional}, {"doc", p.doc}});
+    for (const auto& p : v)
+      a.push_back({{"name", p.name}, {"type", p.type}, {"optional", p.optional}, {"doc", p.doc}});
     return a;
   };
   j["inputs"] = ports(inputs);
   j["outputs"] = ports(outputs);
   Json ps = Json::array();
   for (const auto& p : params) {
-    Json e{{"name", p.name}, {"type", to_string(p.kind)}, {"default", p.default_value}, {"unit", p.unit},
+    Json e{{"name", p.name},
+           {"type", to_string(p.kind)},
+           {"default", p.default_value},
+           {"unit", p.unit},
            {"doc", p.doc}};
     if (p.min) e["min"] = *p.min;
     if (p.max) e["max"] = *p.max;
@@ -226,10 +242,18 @@ const Json& Params::raw(const std::string& n) const {
   if (it == values_.end()) throw std::invalid_argument("no parameter `" + n + "` in this stage's contract");
   return *it;
 }
-bool Params::get_bool(const std::string& n) const { return raw(n).get<bool>(); }
-long long Params::get_int(const std::string& n) const { return static_cast<long long>(raw(n).get<double>()); }
-double Params::get_double(const std::string& n) const { return raw(n).get<double>(); }
-std::string Params::get_string(const std::string& n) const { return raw(n).get<std::string>(); }
+bool Params::get_bool(const std::string& n) const {
+  return raw(n).get<bool>();
+}
+long long Params::get_int(const std::string& n) const {
+  return static_cast<long long>(raw(n).get<double>());
+}
+double Params::get_double(const std::string& n) const {
+  return raw(n).get<double>();
+}
+std::string Params::get_string(const std::string& n) const {
+  return raw(n).get<std::string>();
+}
 std::pair<long long, long long> Params::get_int_range(const std::string& n) const {
   const auto& v = raw(n);
   return {static_cast<long long>(v.at(0).get<double>()), static_cast<long long>(v.at(1).get<double>())};

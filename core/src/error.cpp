@@ -32,8 +32,8 @@ static std::string stamp(int64_t ns) {
 }
 
 StageError::StageError(std::string node, std::string stage, int64_t ts, const std::string& what)
-    : std::runtime_error("node `" + node + "` (stage " + stage + ") failed on frame t=" + stamp(ts) + " s: " +
-                         what),
+    : std::runtime_error("node `" + node + "` (stage " + stage + ") failed on frame t=" + stamp(ts) +
+                         " s: " + what),
       node_(std::move(node)),
       stage_(std::move(stage)),
       timestamp_ns_(ts) {}

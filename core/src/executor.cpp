@@ -23,7 +23,8 @@ const Packet& Context::in(std::size_t i) const {
 }
 
 void Context::emit(std::size_t i, Packet p) {
-  if (i >= n_out_) throw std::out_of_range("output index " + std::to_string(i) + " beyond the contract's outputs");
+  if (i >= n_out_)
+    throw std::out_of_range("output index " + std::to_string(i) + " beyond the contract's outputs");
   out_[i] = std::move(p);
 }
 
@@ -112,12 +113,15 @@ struct Graph::Impl {
       if (!n.mixed && !finishing)
         for (std::size_t i = 0; i < n.in_slot.size(); ++i)
           if (f.scratch[i] && f.scratch[i]->timestamp_ns() != ts)
-            throw std::runtime_error("inputs carry different timestamps (`" + n.entry->contract.inputs[0].name +
-                                     "` at " + stamp(ts) + " s, `" + n.entry->contract.inputs[i].name + "` at " +
+            throw std::runtime_error("inputs carry different timestamps (`" +
+                                     n.entry->contract.inputs[0].name + "` at " + stamp(ts) + " s, `" +
+                                     n.entry->contract.inputs[i].name + "` at " +
                                      stamp(f.scratch[i]->timestamp_ns()) +
                                      " s); streams with different clocks need a `sync` node first");
-      if (finishing) n.stage->finish(ctx);
-      else n.stage->process(ctx);
+      if (finishing)
+        n.stage->finish(ctx);
+      else
+        n.stage->process(ctx);
     } catch (const std::exception& e) {
       profiler.record(k, start, Profiler::Clock::now(), ts);
       StageError se(n.id, n.entry->contract.name, ts, e.what());
@@ -198,12 +202,24 @@ Graph::Graph(Graph&&) noexcept = default;
 Graph& Graph::operator=(Graph&&) noexcept = default;
 Graph::~Graph() = default;
 
-const GraphSpec& Graph::spec() const { return impl_->spec; }
-const std::vector<std::string>& Graph::input_names() const { return impl_->input_names; }
-const std::vector<std::string>& Graph::output_names() const { return impl_->output_names; }
-bool Graph::has_source() const { return impl_->source >= 0; }
-Profiler& Graph::profiler() { return impl_->profiler; }
-const Profiler& Graph::profiler() const { return impl_->profiler; }
+const GraphSpec& Graph::spec() const {
+  return impl_->spec;
+}
+const std::vector<std::string>& Graph::input_names() const {
+  return impl_->input_names;
+}
+const std::vector<std::string>& Graph::output_names() const {
+  return impl_->output_names;
+}
+bool Graph::has_source() const {
+  return impl_->source >= 0;
+}
+Profiler& Graph::profiler() {
+  return impl_->profiler;
+}
+const Profiler& Graph::profiler() const {
+  return impl_->profiler;
+}
 
 Graph Graph::compile(const GraphSpec& spec, const Registry& registry) {
   std::vector<Diagnostic> diags;
@@ -263,11 +279,13 @@ Graph Graph::compile(const GraphSpec& spec, const Registry& registry) {
     try {
       n.stage = e->factory(params);
     } catch (const std::exception& ex) {
-      throw ValidationError({{spec.file, ns.pointer, ns.id, "stage " + ns.stage + " could not start: " + ex.what()}});
+      throw ValidationError(
+          {{spec.file, ns.pointer, ns.id, "stage " + ns.stage + " could not start: " + ex.what()}});
     }
     if (n.source) {
       if (impl->source >= 0)
-        throw ValidationError({{spec.file, ns.pointer, ns.id, "a graph may hold one source node; `" +
+        throw ValidationError({{spec.file, ns.pointer, ns.id,
+                                "a graph may hold one source node; `" +
                                     impl->nodes[std::size_t(impl->source)].id + "` is one already"}});
       impl->source = int(impl->nodes.size());
     }
@@ -304,7 +322,8 @@ Frame Graph::run(const std::map<std::string, Packet>& inputs, int64_t ts) {
     if (it == impl_->input_names.end()) {
       std::string all;
       for (const auto& n : impl_->input_names) all += (all.empty() ? "" : ", ") + n;
-      throw std::invalid_argument("graph `" + impl_->spec.name + "` has no input `" + name + "`; inputs: " + all);
+      throw std::invalid_argument("graph `" + impl_->spec.name + "` has no input `" + name +
+                                  "`; inputs: " + all);
     }
     v[std::size_t(it - impl_->input_names.begin())] = p;
   }
@@ -323,7 +342,8 @@ Frame Graph::run(const std::vector<Packet>& inputs, int64_t ts) {
 RunSummary Graph::stream(const StreamOptions& options, const std::function<void(const Frame&)>& deliver) {
   Impl& g = *impl_;
   if (g.source < 0)
-    throw std::invalid_argument("graph `" + g.spec.name + "` has no source node; give it one or run it embedded");
+    throw std::invalid_argument("graph `" + g.spec.name +
+                                "` has no source node; give it one or run it embedded");
   RunSummary sum;
   auto t0 = std::chrono::steady_clock::now();
   // More threads than cores only adds contention (and oneTBB refuses the extra workers anyway).
@@ -413,8 +433,10 @@ RunSummary Graph::stream(const StreamOptions& options, const std::function<void(
     for (std::size_t k = 0; k < g.nodes.size(); ++k) {
       if (g.nodes[k].source) continue;
       bool serial = g.nodes[k].stateful;
-      if (!segs.empty() && segs.back().serial == serial && segs.back().to == k) segs.back().to = k + 1;
-      else segs.push_back({k, k + 1, serial});
+      if (!segs.empty() && segs.back().serial == serial && segs.back().to == k)
+        segs.back().to = k + 1;
+      else
+        segs.push_back({k, k + 1, serial});
     }
     tbb::task_arena arena(threads);
     arena.execute([&] {
@@ -432,9 +454,9 @@ RunSummary Graph::stream(const StreamOptions& options, const std::function<void(
                               return f;
                             });
       }
-      tbb::parallel_pipeline(std::size_t(tokens),
-                             chain & tbb::make_filter<FrameState*, void>(tbb::filter_mode::serial_in_order,
-                                                                         [&](FrameState* f) { finish_frame(f); }));
+      tbb::parallel_pipeline(std::size_t(tokens), chain & tbb::make_filter<FrameState*, void>(
+                                                              tbb::filter_mode::serial_in_order,
+                                                              [&](FrameState* f) { finish_frame(f); }));
     });
   }
   g.finish(deliver, sum, delivered_index);

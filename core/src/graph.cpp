@@ -18,24 +18,34 @@ namespace {
 std::string escape_pointer(const std::string& key) {
   std::string s;
   for (char c : key) {
-    if (c == '~') s += "~0";
-    else if (c == '/') s += "~1";
-    else s += c;
+    if (c == '~')
+      s += "~0";
+    else if (c == '/')
+      s += "~1";
+    else
+      s += c;
   }
   return s;
 }
 
 std::string type_of(const Json& v) {
   switch (v.type()) {
-    case Json::value_t::null: return "null";
-    case Json::value_t::object: return "an object";
-    case Json::value_t::array: return "an array";
-    case Json::value_t::string: return "a string";
-    case Json::value_t::boolean: return "a boolean";
+    case Json::value_t::null:
+      return "null";
+    case Json::value_t::object:
+      return "an object";
+    case Json::value_t::array:
+      return "an array";
+    case Json::value_t::string:
+      return "a string";
+    case Json::value_t::boolean:
+      return "a boolean";
     case Json::value_t::number_integer:
     case Json::value_t::number_unsigned:
-    case Json::value_t::number_float: return "a number";
-    default: return "an unsupported value";
+    case Json::value_t::number_float:
+      return "a number";
+    default:
+      return "an unsupported value";
   }
 }
 
@@ -73,8 +83,12 @@ struct DuplicateKeyFinder {
   bool operator()(int /*depth*/, Json::parse_event_t event, Json& parsed) {
     using E = Json::parse_event_t;
     switch (event) {
-      case E::object_start: stack.push_back({false, 0, {}, {}}); break;
-      case E::array_start: stack.push_back({true, 0, {}, {}}); break;
+      case E::object_start:
+        stack.push_back({false, 0, {}, {}});
+        break;
+      case E::array_start:
+        stack.push_back({true, 0, {}, {}});
+        break;
       case E::key: {
         auto& l = stack.back();
         l.key = parsed.get<std::string>();
@@ -91,7 +105,9 @@ struct DuplicateKeyFinder {
         stack.pop_back();
         element_done();
         break;
-      case E::value: element_done(); break;
+      case E::value:
+        element_done();
+        break;
     }
     return true;
   }
@@ -100,14 +116,16 @@ struct DuplicateKeyFinder {
 std::pair<std::size_t, std::size_t> line_column(const std::string& text, std::size_t byte) {
   std::size_t line = 1, col = 1;
   for (std::size_t i = 0; i < byte && i < text.size(); ++i) {
-    if (text[i] == '\n') ++line, col = 1;
-    else ++col;
+    if (text[i] == '\n')
+      ++line, col = 1;
+    else
+      ++col;
   }
   return {line, col};
 }
 
-const std::vector<std::string> kTopKeys = {"name", "doc", "plugins", "inputs", "nodes", "outputs", "on_error",
-                                           "max_in_flight"};
+const std::vector<std::string> kTopKeys = {"name",  "doc",     "plugins",  "inputs",
+                                           "nodes", "outputs", "on_error", "max_in_flight"};
 const std::vector<std::string> kNodeKeys = {"id", "stage", "params", "in", "doc"};
 
 }  // namespace
@@ -138,9 +156,9 @@ GraphSpec parse_graph(const std::string& text, const std::string& file, std::vec
     auto [line, col] = line_column(text, e.byte == 0 ? 0 : e.byte - 1);
     std::string what = e.what();
     if (auto p = what.find("syntax error"); p != std::string::npos) what = what.substr(p);
-    diags.push_back({file, "", "",
-                     "not valid JSON at line " + std::to_string(line) + ", column " + std::to_string(col) + ": " +
-                         what});
+    diags.push_back(
+        {file, "", "",
+         "not valid JSON at line " + std::to_string(line) + ", column " + std::to_string(col) + ": " + what});
     GraphSpec s;
     s.file = file;
     return s;
@@ -169,35 +187,45 @@ GraphSpec parse_graph_json(const Json& doc, const std::string& file, std::vector
   }
   for (auto it = doc.begin(); it != doc.end(); ++it)
     if (std::find(kTopKeys.begin(), kTopKeys.end(), it.key()) == kTopKeys.end())
-      err("/" + escape_pointer(it.key()), "", "unknown key `" + it.key() + "`; " + suggest(it.key(), kTopKeys, "graph keys"));
+      err("/" + escape_pointer(it.key()), "",
+          "unknown key `" + it.key() + "`; " + suggest(it.key(), kTopKeys, "graph keys"));
 
   auto get_string = [&](const char* key, std::string& out) {
     if (!doc.contains(key)) return;
-    if (doc[key].is_string()) out = doc[key].get<std::string>();
-    else err(std::string("/") + key, "", std::string("`") + key + "` must be a string, got " + type_of(doc[key]));
+    if (doc[key].is_string())
+      out = doc[key].get<std::string>();
+    else
+      err(std::string("/") + key, "",
+          std::string("`") + key + "` must be a string, got " + type_of(doc[key]));
   };
   get_string("name", s.name);
   get_string("doc", s.doc);
 
   if (doc.contains("plugins")) {
     const auto& p = doc["plugins"];
-    if (!p.is_array()) err("/plugins", "", "`plugins` must be an array of plugin names, got " + type_of(p));
+    if (!p.is_array())
+      err("/plugins", "", "`plugins` must be an array of plugin names, got " + type_of(p));
     else
       for (std::size_t i = 0; i < p.size(); ++i) {
-        if (p[i].is_string()) s.plugins.push_back(p[i].get<std::string>());
-        else err("/plugins/" + std::to_string(i), "", "a plugin name must be a string, got " + type_of(p[i]));
+        if (p[i].is_string())
+          s.plugins.push_back(p[i].get<std::string>());
+        else
+          err("/plugins/" + std::to_string(i), "", "a plugin name must be a string, got " + type_of(p[i]));
       }
   }
 
-  auto read_map = [&](const char* key, std::vector<std::pair<std::string, std::string>>& out, const char* what) {
+  auto read_map = [&](const char* key, std::vector<std::pair<std::string, std::string>>& out,
+                      const char* what) {
     if (!doc.contains(key)) return;
     const auto& m = doc[key];
     if (!m.is_object()) {
-      err(std::string("/") + key, "", std::string("`") + key + "` must be an object of " + what + ", got " + type_of(m));
+      err(std::string("/") + key, "",
+          std::string("`") + key + "` must be an object of " + what + ", got " + type_of(m));
       return;
     }
     for (auto it = m.begin(); it != m.end(); ++it) {
-      if (it.value().is_string()) out.emplace_back(it.key(), it.value().get<std::string>());
+      if (it.value().is_string())
+        out.emplace_back(it.key(), it.value().get<std::string>());
       else
         err(std::string("/") + key + "/" + escape_pointer(it.key()), "",
             std::string("`") + it.key() + "` must be a string (" + what + "), got " + type_of(it.value()));
@@ -208,15 +236,19 @@ GraphSpec parse_graph_json(const Json& doc, const std::string& file, std::vector
 
   if (doc.contains("on_error")) {
     const auto& v = doc["on_error"];
-    if (v == "stop") s.on_error = ErrorPolicy::Stop;
-    else if (v == "skip_frame") s.on_error = ErrorPolicy::SkipFrame;
-    else err("/on_error", "", "`on_error` must be \"stop\" or \"skip_frame\", got " + v.dump());
+    if (v == "stop")
+      s.on_error = ErrorPolicy::Stop;
+    else if (v == "skip_frame")
+      s.on_error = ErrorPolicy::SkipFrame;
+    else
+      err("/on_error", "", "`on_error` must be \"stop\" or \"skip_frame\", got " + v.dump());
   }
   if (doc.contains("max_in_flight")) {
     const auto& v = doc["max_in_flight"];
     if (v.is_number_integer() && v.get<long long>() >= 1 && v.get<long long>() <= 1024)
       s.max_in_flight = v.get<int>();
-    else err("/max_in_flight", "", "`max_in_flight` must be an integer in [1, 1024], got " + v.dump());
+    else
+      err("/max_in_flight", "", "`max_in_flight` must be an integer in [1, 1024], got " + v.dump());
   }
 
   if (!doc.contains("nodes")) {
@@ -237,30 +269,40 @@ GraphSpec parse_graph_json(const Json& doc, const std::string& file, std::vector
     }
     NodeSpec ns;
     ns.pointer = ptr;
-    if (!n.contains("id")) err(ptr, "", "node has no `id`");
-    else if (!n["id"].is_string()) err(ptr + "/id", "", "`id` must be a string, got " + type_of(n["id"]));
+    if (!n.contains("id"))
+      err(ptr, "", "node has no `id`");
+    else if (!n["id"].is_string())
+      err(ptr + "/id", "", "`id` must be a string, got " + type_of(n["id"]));
     else {
       ns.id = n["id"].get<std::string>();
       if (!valid_id(ns.id))
-        err(ptr + "/id", ns.id, "node id `" + ns.id + "` must be non-empty and use only letters, digits, `_`, `-`");
+        err(ptr + "/id", ns.id,
+            "node id `" + ns.id + "` must be non-empty and use only letters, digits, `_`, `-`");
     }
     for (auto it = n.begin(); it != n.end(); ++it)
       if (std::find(kNodeKeys.begin(), kNodeKeys.end(), it.key()) == kNodeKeys.end())
         err(ptr + "/" + escape_pointer(it.key()), ns.id,
             "unknown key `" + it.key() + "`; " + suggest(it.key(), kNodeKeys, "node keys"));
-    if (!n.contains("stage")) err(ptr, ns.id, "node has no `stage`");
-    else if (!n["stage"].is_string()) err(ptr + "/stage", ns.id, "`stage` must be a string, got " + type_of(n["stage"]));
-    else ns.stage = n["stage"].get<std::string>();
+    if (!n.contains("stage"))
+      err(ptr, ns.id, "node has no `stage`");
+    else if (!n["stage"].is_string())
+      err(ptr + "/stage", ns.id, "`stage` must be a string, got " + type_of(n["stage"]));
+    else
+      ns.stage = n["stage"].get<std::string>();
     if (n.contains("params")) {
-      if (n["params"].is_object()) ns.params = n["params"];
-      else err(ptr + "/params", ns.id, "`params` must be an object, got " + type_of(n["params"]));
+      if (n["params"].is_object())
+        ns.params = n["params"];
+      else
+        err(ptr + "/params", ns.id, "`params` must be an object, got " + type_of(n["params"]));
     }
     if (n.contains("in")) {
       const auto& in = n["in"];
-      if (!in.is_object()) err(ptr + "/in", ns.id, "`in` must be an object of port -> source, got " + type_of(in));
+      if (!in.is_object())
+        err(ptr + "/in", ns.id, "`in` must be an object of port -> source, got " + type_of(in));
       else
         for (auto it = in.begin(); it != in.end(); ++it) {
-          if (it.value().is_string()) ns.in.emplace_back(it.key(), it.value().get<std::string>());
+          if (it.value().is_string())
+            ns.in.emplace_back(it.key(), it.value().get<std::string>());
           else
             err(ptr + "/in/" + escape_pointer(it.key()), ns.id,
                 "source of input `" + it.key() + "` must be a string (\"input\" or \"node.port\"), got " +
@@ -304,7 +346,8 @@ void apply_override(GraphSpec& spec, const std::string& a, std::vector<Diagnosti
   if (!n) {
     std::vector<std::string> ids;
     for (const auto& x : spec.nodes) ids.push_back(x.id);
-    diags.push_back({spec.file, where, "", "no node `" + id + "`; " + suggest(id, ids, "nodes of this graph")});
+    diags.push_back(
+        {spec.file, where, "", "no node `" + id + "`; " + suggest(id, ids, "nodes of this graph")});
     return;
   }
   std::string text = a.substr(eq + 1);
@@ -353,7 +396,8 @@ void validate(const GraphSpec& spec, const Registry& registry, std::vector<Diagn
   for (const auto& [name, type] : spec.inputs) {
     const std::string ptr = "/inputs/" + escape_pointer(name);
     if (!valid_id(name)) err(ptr, "", "input name `" + name + "` must use only letters, digits, `_`, `-`");
-    if (!types.find(type)) err(ptr, "", "unknown port type `" + type + "`; " + suggest(type, types.names(), "port types"));
+    if (!types.find(type))
+      err(ptr, "", "unknown port type `" + type + "`; " + suggest(type, types.names(), "port types"));
     inputs[name] = type;
     input_names.push_back(name);
   }
@@ -364,23 +408,29 @@ void validate(const GraphSpec& spec, const Registry& registry, std::vector<Diagn
   for (const auto& n : spec.nodes) {
     if (n.id.empty()) continue;
     if (by_id.count(n.id)) {
-      err(n.pointer + "/id", n.id, "duplicate node id `" + n.id + "` (first used at " + by_id[n.id]->pointer + ")");
+      err(n.pointer + "/id", n.id,
+          "duplicate node id `" + n.id + "` (first used at " + by_id[n.id]->pointer + ")");
       continue;
     }
-    if (inputs.count(n.id)) err(n.pointer + "/id", n.id, "node id `" + n.id + "` is also the name of a graph input");
+    if (inputs.count(n.id))
+      err(n.pointer + "/id", n.id, "node id `" + n.id + "` is also the name of a graph input");
     by_id[n.id] = &n;
     ids.push_back(n.id);
   }
 
-  auto entry_of = [&](const NodeSpec& n) -> const StageEntry* { return n.stage.empty() ? nullptr : registry.find(n.stage); };
+  auto entry_of = [&](const NodeSpec& n) -> const StageEntry* {
+    return n.stage.empty() ? nullptr : registry.find(n.stage);
+  };
 
   // The type of a reference ("input" or "node.port"), or "" after reporting why it is wrong.
   auto resolve = [&](const std::string& ref, const std::string& ptr, const std::string& node) -> std::string {
     auto [id, port] = split_ref(ref);
     if (port.empty()) {
       if (inputs.count(id)) return inputs[id];
-      std::string hint = by_id.count(id) ? " (`" + id + "` is a node: name one of its ports, `" + id + ".PORT`)" : "";
-      err(ptr, node, "`" + ref + "` is not a graph input" + hint + "; " + suggest(id, input_names, "graph inputs"));
+      std::string hint =
+          by_id.count(id) ? " (`" + id + "` is a node: name one of its ports, `" + id + ".PORT`)" : "";
+      err(ptr, node,
+          "`" + ref + "` is not a graph input" + hint + "; " + suggest(id, input_names, "graph inputs"));
       return "";
     }
     auto it = by_id.find(id);
@@ -392,8 +442,9 @@ void validate(const GraphSpec& spec, const Registry& registry, std::vector<Diagn
     if (!e) return "";  // the unknown stage is reported at its node
     int o = e->contract.output_index(port);
     if (o < 0) {
-      err(ptr, node, "node `" + id + "` (" + e->contract.name + ") has no output `" + port + "`; " +
-                         suggest(port, e->contract.output_names(), "outputs of " + e->contract.name));
+      err(ptr, node,
+          "node `" + id + "` (" + e->contract.name + ") has no output `" + port + "`; " +
+              suggest(port, e->contract.output_names(), "outputs of " + e->contract.name));
       return "";
     }
     return e->contract.outputs[o].type;
@@ -403,8 +454,9 @@ void validate(const GraphSpec& spec, const Registry& registry, std::vector<Diagn
   for (const auto& n : spec.nodes) {
     const StageEntry* e = entry_of(n);
     if (!n.stage.empty() && !e) {
-      err(n.pointer + "/stage", n.id, "unknown stage `" + n.stage + "`; " +
-                                          suggest(n.stage, registry.names(), "stages of the loaded plugins"));
+      err(n.pointer + "/stage", n.id,
+          "unknown stage `" + n.stage + "`; " +
+              suggest(n.stage, registry.names(), "stages of the loaded plugins"));
     }
     if (!e) {
       for (const auto& [port, ref] : n.in) {  // still check references so every error shows at once
@@ -417,10 +469,13 @@ void validate(const GraphSpec& spec, const Registry& registry, std::vector<Diagn
     // Params.
     for (auto it = n.params.begin(); it != n.params.end(); ++it) {
       auto origin = n.param_origin.find(it.key());
-      const std::string ptr = origin != n.param_origin.end() ? origin->second : n.pointer + "/params/" + escape_pointer(it.key());
+      const std::string ptr =
+          origin != n.param_origin.end() ? origin->second : n.pointer + "/params/" + escape_pointer(it.key());
       const ParamSpec* p = c.param(it.key());
       if (!p) {
-        err(ptr, n.id, "unknown param `" + it.key() + "` of " + c.name + "; " + suggest(it.key(), c.param_names(), "params of " + c.name));
+        err(ptr, n.id,
+            "unknown param `" + it.key() + "` of " + c.name + "; " +
+                suggest(it.key(), c.param_names(), "params of " + c.name));
         continue;
       }
       if (auto why = p->check(it.value()); !why.empty()) err(ptr, n.id, "param `" + p->name + "`: " + why);
@@ -431,7 +486,8 @@ void validate(const GraphSpec& spec, const Registry& registry, std::vector<Diagn
       const std::string ptr = n.pointer + "/in/" + escape_pointer(port);
       int i = c.input_index(port);
       if (i < 0) {
-        err(ptr, n.id, "unknown input port `" + port + "`; " + suggest(port, c.input_names(), "ports of " + c.name));
+        err(ptr, n.id,
+            "unknown input port `" + port + "`; " + suggest(port, c.input_names(), "ports of " + c.name));
         continue;
       }
       connected.insert(port);
@@ -439,12 +495,14 @@ void validate(const GraphSpec& spec, const Registry& registry, std::vector<Diagn
       if (!p.empty() && by_id.count(id)) edges[n.id].push_back(id);
       std::string t = resolve(ref, ptr, n.id);
       if (!t.empty() && t != c.inputs[i].type)
-        err(ptr, n.id, "type mismatch: input `" + port + "` of " + c.name + " takes `" + c.inputs[i].type + "`, but `" +
-                           ref + "` is `" + t + "`");
+        err(ptr, n.id,
+            "type mismatch: input `" + port + "` of " + c.name + " takes `" + c.inputs[i].type + "`, but `" +
+                ref + "` is `" + t + "`");
     }
     for (const auto& in : c.inputs)
       if (!in.optional && !connected.count(in.name))
-        err(n.pointer + "/in", n.id, "required input `" + in.name + "` (" + in.type + ") of " + c.name + " is not connected");
+        err(n.pointer + "/in", n.id,
+            "required input `" + in.name + "` (" + in.type + ") of " + c.name + " is not connected");
   }
 
   // Outputs.
@@ -452,13 +510,18 @@ void validate(const GraphSpec& spec, const Registry& registry, std::vector<Diagn
     const std::string ptr = "/outputs/" + escape_pointer(name);
     auto [id, port] = split_ref(ref);
     if (port.empty() && !inputs.count(id)) {
-      err(ptr, "", "graph output `" + name + "` must name a node port as \"node.port\", got `" + ref + "`" +
-                       (by_id.count(id) ? "; ports of " + id + ": " + [&] {
-                         const StageEntry* e = entry_of(*by_id[id]);
-                         std::string s;
-                         if (e) for (const auto& o : e->contract.outputs) s += (s.empty() ? "" : ", ") + o.name;
-                         return s;
-                       }() : std::string()));
+      err(ptr, "",
+          "graph output `" + name + "` must name a node port as \"node.port\", got `" + ref + "`" +
+              (by_id.count(id) ? "; ports of " + id + ": " +
+                                     [&] {
+                                       const StageEntry* e = entry_of(*by_id[id]);
+                                       std::string s;
+                                       if (e)
+                                         for (const auto& o : e->contract.outputs)
+                                           s += (s.empty() ? "" : ", ") + o.name;
+                                       return s;
+                                     }()
+                               : std::string()));
       continue;
     }
     resolve(ref, ptr, "");
@@ -482,9 +545,10 @@ void validate(const GraphSpec& spec, const Registry& registry, std::vector<Diagn
         if (reported.insert(key).second) {
           // Report in data-flow order (upstream first), starting at the node that comes first in the file.
           std::reverse(cyc.begin(), cyc.end());
-          auto first = std::min_element(cyc.begin(), cyc.end(), [&](const std::string& a, const std::string& b) {
-            return std::find(ids.begin(), ids.end(), a) < std::find(ids.begin(), ids.end(), b);
-          });
+          auto first =
+              std::min_element(cyc.begin(), cyc.end(), [&](const std::string& a, const std::string& b) {
+                return std::find(ids.begin(), ids.end(), a) < std::find(ids.begin(), ids.end(), b);
+              });
           std::rotate(cyc.begin(), first, cyc.end());
           std::string path;
           for (const auto& x : cyc) path += x + " -> ";

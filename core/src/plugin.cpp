@@ -34,7 +34,9 @@ bool looks_like_path(const std::string& s) {
 
 }  // namespace
 
-void PluginLoader::add_search_path(const std::string& folder) { paths_.push_back(folder); }
+void PluginLoader::add_search_path(const std::string& folder) {
+  paths_.push_back(folder);
+}
 
 std::vector<std::string> PluginLoader::search_path() const {
   std::vector<std::string> out = paths_;
@@ -50,8 +52,10 @@ std::vector<std::string> PluginLoader::search_path() const {
   }
   std::string core = core_library_dir();
   if (!core.empty()) {
-    out.push_back((fs::path(core).parent_path() / "plugins").string());  // build tree: build/lib, build/plugins
-    out.push_back((fs::path(core) / "graspflow" / "plugins").string());  // install: <prefix>/lib/graspflow/plugins
+    out.push_back(
+        (fs::path(core).parent_path() / "plugins").string());  // build tree: build/lib, build/plugins
+    out.push_back(
+        (fs::path(core) / "graspflow" / "plugins").string());  // install: <prefix>/lib/graspflow/plugins
   }
 #ifdef GF_INSTALL_PLUGIN_DIR
   out.push_back(GF_INSTALL_PLUGIN_DIR);
@@ -91,13 +95,15 @@ const LoadedPlugin& PluginLoader::load(const std::string& name_or_path) {
     if (file.empty())
       throw PluginError("plugin `" + name_or_path + "` not found: no libgraspflow_" + name_or_path +
                         ".so in the plugin search path (--plugin-path, GRASPFLOW_PLUGIN_PATH, build and "
-                        "install folders):" + list(search_path()));
+                        "install folders):" +
+                        list(search_path()));
   }
 
   void* handle = dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (!handle) {
     const char* err = dlerror();
-    throw PluginError("plugin `" + name_or_path + "`: cannot load " + file + ": " + (err ? err : "unknown dlopen error"));
+    throw PluginError("plugin `" + name_or_path + "`: cannot load " + file + ": " +
+                      (err ? err : "unknown dlopen error"));
   }
   dlerror();
   void* sym = dlsym(handle, GF_PLUGIN_ENTRY_SYMBOL);

@@ -111,16 +111,16 @@ std::string Profiler::table() const {
   for (const auto& n : st) w = std::max(w, n.node.size() + n.stage.size() + 3);
   std::ostringstream o;
   char buf[256];
-  std::snprintf(buf, sizeof buf, "%-*s %8s %10s %10s %10s %10s %10s %6s  %s\n", int(w), "node (stage)", "calls",
-                "mean_us", "p50_us", "p90_us", "p99_us", "max_us", "share", "dropped");
+  std::snprintf(buf, sizeof buf, "%-*s %8s %10s %10s %10s %10s %10s %6s  %s\n", int(w), "node (stage)",
+                "calls", "mean_us", "p50_us", "p90_us", "p99_us", "max_us", "share", "dropped");
   o << buf;
   for (const auto& n : st) {
     std::string drops;
     for (const auto& [r, c] : n.dropped) drops += (drops.empty() ? "" : ", ") + r + " " + std::to_string(c);
     std::string label = n.node + " (" + n.stage + ")";
     std::snprintf(buf, sizeof buf, "%-*s %8llu %10.1f %10.1f %10.1f %10.1f %10.1f %5.1f%%  %s\n", int(w),
-                  label.c_str(), (unsigned long long)n.calls, n.mean_us, n.p50_us, n.p90_us, n.p99_us, n.max_us,
-                  100.0 * n.share, drops.empty() ? "-" : drops.c_str());
+                  label.c_str(), (unsigned long long)n.calls, n.mean_us, n.p50_us, n.p90_us, n.p99_us,
+                  n.max_us, 100.0 * n.share, drops.empty() ? "-" : drops.c_str());
     o << buf;
   }
   return o.str();
@@ -129,9 +129,16 @@ std::string Profiler::table() const {
 Json Profiler::to_json() const {
   Json a = Json::array();
   for (const auto& n : stats()) {
-    a.push_back({{"node", n.node}, {"stage", n.stage}, {"calls", n.calls}, {"mean_us", n.mean_us},
-                 {"p50_us", n.p50_us}, {"p90_us", n.p90_us}, {"p99_us", n.p99_us}, {"max_us", n.max_us},
-                 {"share", n.share}, {"dropped", n.dropped}});
+    a.push_back({{"node", n.node},
+                 {"stage", n.stage},
+                 {"calls", n.calls},
+                 {"mean_us", n.mean_us},
+                 {"p50_us", n.p50_us},
+                 {"p90_us", n.p90_us},
+                 {"p99_us", n.p99_us},
+                 {"max_us", n.max_us},
+                 {"share", n.share},
+                 {"dropped", n.dropped}});
   }
   return a;
 }

@@ -8,11 +8,12 @@ void Registry::add(Contract contract, StageFactory factory) {
   const std::string name = contract.name;
   if (auto it = entries_.find(name); it != entries_.end()) {
     auto who = [](const StageEntry& e) {
-      return e.plugin_file.empty() ? std::string("code in this program") : "plugin `" + e.plugin + "` (" + e.plugin_file + ")";
+      return e.plugin_file.empty() ? std::string("code in this program")
+                                   : "plugin `" + e.plugin + "` (" + e.plugin_file + ")";
     };
     StageEntry now{Contract{}, {}, current_plugin_, current_file_};
-    throw PluginError("stage `" + name + "` is registered twice: by " + who(it->second) + " and by " + who(now) +
-                      "; stage names must be unique across plugins");
+    throw PluginError("stage `" + name + "` is registered twice: by " + who(it->second) + " and by " +
+                      who(now) + "; stage names must be unique across plugins");
   }
   entries_.emplace(name, StageEntry{std::move(contract), std::move(factory), current_plugin_, current_file_});
 }

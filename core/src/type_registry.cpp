@@ -50,7 +50,7 @@ std::string port_type_name(std::type_index type) {
   if (type == std::type_index(typeid(void))) return "(empty)";
   int status = 0;
   std::unique_ptr<char, void (*)(void*)> d(abi::__cxa_demangle(type.name(), nullptr, nullptr, &status),
-                                            std::free);
+                                           std::free);
   return status == 0 && d ? d.get() : type.name();
 }
 

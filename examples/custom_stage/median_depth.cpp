@@ -30,10 +30,12 @@ class MedianDepth final : public gf::Stage {
   enum In { kDepth };
   enum Out { kMedian };
   static gf::Contract contract() {
-    gf::Contract c{"median_depth", "Median of the valid depth pixels in a centred region (metres; NaN if none)"};
+    gf::Contract c{"median_depth",
+                   "Median of the valid depth pixels in a centred region (metres; NaN if none)"};
     c.input("depth", "depth_image", "depth in metres, NaN = missing");
     c.output("median_m", "double", "median depth of the region");
-    c.param_double("roi_frac", 1.0, 0.01, 1.0, "", "side of the centred region as a fraction of the image side");
+    c.param_double("roi_frac", 1.0, 0.01, 1.0, "",
+                   "side of the centred region as a fraction of the image side");
     return c;
   }
   explicit MedianDepth(const gf::Params& p) : roi_frac_(p.get_double("roi_frac")) {}
@@ -45,7 +47,9 @@ class MedianDepth final : public gf::Stage {
   double roi_frac_;
 };
 
-void register_stages(gf::Registry* r) { r->add<MedianDepth>(); }
+void register_stages(gf::Registry* r) {
+  r->add<MedianDepth>();
+}
 
 }  // namespace custom
 

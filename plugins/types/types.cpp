@@ -9,11 +9,14 @@
 
 namespace gf {
 
-Json to_json(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
+Json to_json(const Eigen::Vector3d& v) {
+  return Json::array({v.x(), v.y(), v.z()});
+}
 
 Json to_json(const Eigen::Isometry3d& T) {
   Eigen::Quaterniond q(T.rotation());
-  return {{"t", to_json(Eigen::Vector3d(T.translation()))}, {"q_xyzw", Json::array({q.x(), q.y(), q.z(), q.w()})}};
+  return {{"t", to_json(Eigen::Vector3d(T.translation()))},
+          {"q_xyzw", Json::array({q.x(), q.y(), q.z(), q.w()})}};
 }
 
 static Json image_summary(const cv::Mat& m) {
@@ -21,13 +24,11 @@ static Json image_summary(const cv::Mat& m) {
 }
 
 static Json encode_blob(const Blob& b) {
-  return {{"center_px", {b.center.x, b.center.y}},
-          {"area_px", b.area_px},
-          {"perimeter_px", b.perimeter_px},
-          {"bbox_px", {b.bbox.x, b.bbox.y, b.bbox.width, b.bbox.height}},
-          {"touches_border", b.touches_border},
-          {"parts", b.parts},
-          {"contour_points", b.contour.size()}};
+  return {
+      {"center_px", {b.center.x, b.center.y}}, {"area_px", b.area_px},
+      {"perimeter_px", b.perimeter_px},        {"bbox_px", {b.bbox.x, b.bbox.y, b.bbox.width, b.bbox.height}},
+      {"touches_border", b.touches_border},    {"parts", b.parts},
+      {"contour_points", b.contour.size()}};
 }
 
 static Json with_reason(Json j, const std::string& reason) {
@@ -43,7 +44,8 @@ GF_REGISTER_PORT_TYPE(DepthImage, "depth_image", "CV_32FC1 depth in metres, NaN 
                         if (!v.mat.empty() && v.mat.type() == CV_32FC1) {
                           int valid = 0;
                           for (int r = 0; r < v.mat.rows; ++r)
-                            for (int c = 0; c < v.mat.cols; ++c) valid += std::isfinite(v.mat.at<float>(r, c));
+                            for (int c = 0; c < v.mat.cols; ++c)
+                              valid += std::isfinite(v.mat.at<float>(r, c));
                           j["valid_px"] = valid;
                         }
                         return j;
@@ -55,8 +57,13 @@ GF_REGISTER_PORT_TYPE(Mask, "mask", "CV_8UC1 mask, 255 = selected", [](const Mas
 });
 GF_REGISTER_PORT_TYPE(Camera, "camera", "pinhole intrinsics, depth scale, body-to-camera transform",
                       [](const Camera& c) {
-                        return Json{{"width", c.width}, {"height", c.height}, {"fx", c.fx},         {"fy", c.fy},
-                                    {"cx", c.cx},       {"cy", c.cy},         {"depth_scale", c.depth_scale},
+                        return Json{{"width", c.width},
+                                    {"height", c.height},
+                                    {"fx", c.fx},
+                                    {"fy", c.fy},
+                                    {"cx", c.cx},
+                                    {"cy", c.cy},
+                                    {"depth_scale", c.depth_scale},
                                     {"T_body_camera", to_json(c.T_body_camera)}};
                       });
 GF_REGISTER_PORT_TYPE(Pose, "pose", "T_world_camera, the camera in the world frame",
@@ -64,44 +71,49 @@ GF_REGISTER_PORT_TYPE(Pose, "pose", "T_world_camera, the camera in the world fra
 GF_REGISTER_PORT_TYPE(Blobs, "blobs", "connected regions of a mask, largest first", [](const Blobs& b) {
   Json a = Json::array();
   for (const auto& x : b.items) a.push_back(encode_blob(x));
-  return with_reason(
-      Json{{"count", b.items.size()}, {"image_size_px", {b.image_size.width, b.image_size.height}}, {"items", a}},
-      b.reason);
+  return with_reason(Json{{"count", b.items.size()},
+                          {"image_size_px", {b.image_size.width, b.image_size.height}},
+                          {"items", a}},
+                     b.reason);
 });
-GF_REGISTER_PORT_TYPE(BlobClass, "blob_class", "lying / standing decision from circularity", [](const BlobClass& c) {
-  return with_reason(Json{{"class", to_string(c.kind)}, {"circularity", c.circularity}}, c.reason);
-});
+GF_REGISTER_PORT_TYPE(
+    BlobClass, "blob_class", "lying / standing decision from circularity", [](const BlobClass& c) {
+      return with_reason(Json{{"class", to_string(c.kind)}, {"circularity", c.circularity}}, c.reason);
+    });
 GF_REGISTER_PORT_TYPE(WorldPoint, "point", "one 3D point in the world frame", [](const WorldPoint& p) {
   return with_reason(Json{{"valid", p.valid}, {"xyz_m", to_json(p.p)}, {"support", p.support}}, p.reason);
 });
-GF_REGISTER_PORT_TYPE(Points, "points", "3D points in the world frame (optionally with normals)", [](const Points& p) {
-  Json j{{"count", p.xyz.size()}, {"has_normals", !p.normals.empty()}};
-  if (p.xyz.size() <= 64) {
-    Json a = Json::array();
-    for (std::size_t i = 0; i < p.xyz.size(); ++i) {
-      Json e{{"xyz_m", to_json(p.xyz[i])}};
-      if (!p.valid.empty()) e["valid"] = bool(p.valid[i]);
-      a.push_back(e);
-    }
-    j["items"] = a;
-  }
-  return with_reason(j, p.reason);
-});
-GF_REGISTER_PORT_TYPE(Cylinder, "cylinder", "fitted cylinder: axis, radius, length, centre, yaw", [](const Cylinder& c) {
-  return with_reason(Json{{"valid", c.valid},
-                          {"axis", to_json(c.axis)},
-                          {"center_m", to_json(c.center)},
-                          {"radius_m", c.radius_m},
-                          {"length_m", c.length_m},
-                          {"yaw_deg", c.yaw_deg},
-                          {"inliers", c.inliers},
-                          {"candidates", c.candidates},
-                          {"rms_m", c.rms_m}},
-                     c.reason);
-});
+GF_REGISTER_PORT_TYPE(Points, "points", "3D points in the world frame (optionally with normals)",
+                      [](const Points& p) {
+                        Json j{{"count", p.xyz.size()}, {"has_normals", !p.normals.empty()}};
+                        if (p.xyz.size() <= 64) {
+                          Json a = Json::array();
+                          for (std::size_t i = 0; i < p.xyz.size(); ++i) {
+                            Json e{{"xyz_m", to_json(p.xyz[i])}};
+                            if (!p.valid.empty()) e["valid"] = bool(p.valid[i]);
+                            a.push_back(e);
+                          }
+                          j["items"] = a;
+                        }
+                        return with_reason(j, p.reason);
+                      });
+GF_REGISTER_PORT_TYPE(Cylinder, "cylinder", "fitted cylinder: axis, radius, length, centre, yaw",
+                      [](const Cylinder& c) {
+                        return with_reason(Json{{"valid", c.valid},
+                                                {"axis", to_json(c.axis)},
+                                                {"center_m", to_json(c.center)},
+                                                {"radius_m", c.radius_m},
+                                                {"length_m", c.length_m},
+                                                {"yaw_deg", c.yaw_deg},
+                                                {"inliers", c.inliers},
+                                                {"candidates", c.candidates},
+                                                {"rms_m", c.rms_m}},
+                                           c.reason);
+                      });
 GF_REGISTER_PORT_TYPE(Plane, "plane", "support plane n.x + d = 0 in the world frame", [](const Plane& p) {
-  return with_reason(Json{{"valid", p.valid}, {"normal", to_json(p.normal)}, {"d_m", p.d}, {"inliers", p.inliers}},
-                     p.reason);
+  return with_reason(
+      Json{{"valid", p.valid}, {"normal", to_json(p.normal)}, {"d_m", p.d}, {"inliers", p.inliers}},
+      p.reason);
 });
 GF_REGISTER_PORT_TYPE(PlaneEdge, "plane_edge", "support edge nearest the object, side-grasp feasibility",
                       [](const PlaneEdge& e) {
@@ -117,15 +129,18 @@ GF_REGISTER_PORT_TYPE(PlaneEdge, "plane_edge", "support edge nearest the object,
                                            e.reason);
                       });
 GF_REGISTER_PORT_TYPE(Verdict, "verdict", "verify's decision: may a grasp be planned on this blob",
-                      [](const Verdict& v) { return with_reason(Json{{"ok", v.ok}}, v.reason); });
-GF_REGISTER_PORT_TYPE(Grasp, "grasp", "grasp plan: mode, grasp point, approach pose, yaw", [](const Grasp& g) {
-  return with_reason(Json{{"mode", to_string(g.mode)},
-                          {"point_m", to_json(g.point)},
-                          {"approach", to_json(g.approach)},
-                          {"yaw_deg", g.yaw_deg},
-                          {"point_source", g.point_source}},
-                     g.reason);
-});
+                      [](const Verdict& v) {
+                        return with_reason(Json{{"ok", v.ok}}, v.reason);
+                      });
+GF_REGISTER_PORT_TYPE(Grasp, "grasp", "grasp plan: mode, grasp point, approach pose, yaw",
+                      [](const Grasp& g) {
+                        return with_reason(Json{{"mode", to_string(g.mode)},
+                                                {"point_m", to_json(g.point)},
+                                                {"approach", to_json(g.approach)},
+                                                {"yaw_deg", g.yaw_deg},
+                                                {"point_source", g.point_source}},
+                                           g.reason);
+                      });
 
 void ensure_port_types_registered() {}
 

@@ -1,11 +1,11 @@
 // The `graspflow` command: exit codes (0 ok, 1 invalid input, 2 usage), validate, run, inspect, dot.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sys/wait.h>
 
 #include <nlohmann/json.hpp>
 
@@ -27,8 +27,12 @@ Result sh(const std::string& args, bool merge_stderr = true) {
 }
 const std::string kPlug = std::string("--plugin-path ") + GF_TEST_PLUGIN_DIR;
 const std::string kGraphs = GF_SOURCE_DIR "/tests/core/graphs/";
-bool has(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
-std::size_t count_lines(const std::string& s) { return std::size_t(std::count(s.begin(), s.end(), '\n')); }
+bool has(const std::string& s, const std::string& what) {
+  return s.find(what) != std::string::npos;
+}
+std::size_t count_lines(const std::string& s) {
+  return std::size_t(std::count(s.begin(), s.end(), '\n'));
+}
 }  // namespace
 
 TEST(Cli, ExitCodes) {
@@ -37,17 +41,21 @@ TEST(Cli, ExitCodes) {
   EXPECT_EQ(sh("nosuchcommand").code, 2);
   EXPECT_EQ(sh("run").code, 2);  // GRAPH missing
   EXPECT_EQ(sh("run " + kGraphs + "count.json --threads 0").code, 2);
-  for (const char* c : {"inspect", "validate", "run", "dot"}) EXPECT_EQ(sh(std::string(c) + " --help").code, 0) << c;
+  for (const char* c : {"inspect", "validate", "run", "dot"})
+    EXPECT_EQ(sh(std::string(c) + " --help").code, 0) << c;
 }
 
 TEST(Cli, ValidateOkAndErrors) {
   auto ok = sh("validate " + kPlug + " " + kGraphs + "chain.json " + kGraphs + "count.json");
   EXPECT_EQ(ok.code, 0) << ok.out;
   EXPECT_TRUE(has(ok.out, "chain.json: ok")) << ok.out;
-  auto bad = sh("validate " + kPlug + " " + kGraphs + "chain.json " + GF_SOURCE_DIR "/tests/core/graphs_bad/07_unknown_stage.json");
+  auto bad = sh("validate " + kPlug + " " + kGraphs + "chain.json " +
+                GF_SOURCE_DIR "/tests/core/graphs_bad/07_unknown_stage.json");
   EXPECT_EQ(bad.code, 1);
   EXPECT_TRUE(has(bad.out, "/nodes/0/stage: [node a] unknown stage `ad`; did you mean `add`?")) << bad.out;
-  auto j = sh("validate --json " + kPlug + " " + GF_SOURCE_DIR "/tests/core/graphs_bad/16_cycle_two_nodes.json", false);
+  auto j =
+      sh("validate --json " + kPlug + " " + GF_SOURCE_DIR "/tests/core/graphs_bad/16_cycle_two_nodes.json",
+         false);
   EXPECT_EQ(j.code, 1);
   auto doc = nlohmann::json::parse(j.out);
   EXPECT_EQ(doc.begin().value()[0]["node"], "a");
@@ -74,7 +82,8 @@ TEST(Cli, RunPrintsJsonLinesSameForAnyThreadCount) {
 TEST(Cli, RunProfileTraceAndOutFolder) {
   fs::path dir = fs::temp_directory_path() / "gf_cli_run";
   fs::remove_all(dir);
-  auto r = sh("run " + kPlug + " " + kGraphs + "count.json --profile --out " + dir.string() + " --trace " + (dir / "t.json").string());
+  auto r = sh("run " + kPlug + " " + kGraphs + "count.json --profile --out " + dir.string() + " --trace " +
+              (dir / "t.json").string());
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_TRUE(has(r.out, "run: 200 frames in, 200 with outputs, 0 dropped")) << r.out;
   EXPECT_TRUE(has(r.out, "p99_us")) << r.out;
@@ -88,11 +97,14 @@ TEST(Cli, RunProfileTraceAndOutFolder) {
   std::ifstream t(dir / "t.json");
   auto trace = nlohmann::json::parse(t);
   EXPECT_GE(trace["traceEvents"].size(), 600u);  // 3 nodes x 200 frames, + metadata
-  for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+  for (const auto& e : fs::directory_iterator(dir))
+    EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
 }
 
 TEST(Cli, RunBindsAStreamToGraphInputs) {
-  auto r = sh("run -q " + kPlug + " " + kGraphs + "needs_value.json --stream /dev/null --source counter_source --set source.count=4", false);
+  auto r = sh("run -q " + kPlug + " " + kGraphs +
+                  "needs_value.json --stream /dev/null --source counter_source --set source.count=4",
+              false);
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_EQ(count_lines(r.out), 4u);
   EXPECT_TRUE(has(r.out, "\"plus\":4")) << r.out;
@@ -109,7 +121,8 @@ TEST(Cli, InspectAndDot) {
   EXPECT_EQ(all.code, 0) << all.out;
   EXPECT_TRUE(has(all.out, "counter_source")) << all.out;
   auto broken = sh("inspect " + kPlug + " --plugin-path " + GF_TEST_PLUGIN_DIR "/broken");
-  EXPECT_TRUE(has(broken.out, "warning: plugin `" GF_TEST_PLUGIN_DIR "/broken/libgraspflow_badabi.so` was built for plugin ABI version 99"))
+  EXPECT_TRUE(has(broken.out, "warning: plugin `" GF_TEST_PLUGIN_DIR
+                              "/broken/libgraspflow_badabi.so` was built for plugin ABI version 99"))
       << "broken plugins are reported loudly: " << broken.out;
   auto one = sh("inspect add " + kPlug, false);
   EXPECT_TRUE(has(one.out, "delay_us : int = 0 us  [0, 1000000]")) << one.out;

@@ -81,7 +81,8 @@ TEST_F(Exec, EmbeddedFaultUnderStopNamesNodeStageAndTimestamp) {
     EXPECT_EQ(e.node(), "checker");
     EXPECT_EQ(e.stage(), "fail_on");
     EXPECT_EQ(e.timestamp_ns(), 2'500'000'000);
-    EXPECT_STREQ(e.what(), "node `checker` (stage fail_on) failed on frame t=2.500000 s: value 6 is divisible by 3");
+    EXPECT_STREQ(e.what(),
+                 "node `checker` (stage fail_on) failed on frame t=2.500000 s: value 6 is divisible by 3");
   }
 }
 
@@ -194,7 +195,9 @@ TEST_F(Exec, OptionalInputsMayStayUnconnected) {
 
 TEST_F(Exec, CompileRefusesInvalidGraphsWithEveryError) {
   std::vector<gf::Diagnostic> diags;
-  auto spec = gf::parse_graph(R"({"plugins": ["testing"], "nodes": [{"id": "a", "stage": "ad"}, {"id": "b", "stage": "add"}]})", "x.json", diags);
+  auto spec = gf::parse_graph(
+      R"({"plugins": ["testing"], "nodes": [{"id": "a", "stage": "ad"}, {"id": "b", "stage": "add"}]})",
+      "x.json", diags);
   gf::load_plugins(spec, loader, diags);
   try {
     gf::Graph::compile(spec, registry);

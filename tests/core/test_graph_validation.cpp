@@ -56,7 +56,8 @@ TEST_F(Corpus, EveryMalformedGraphFailsWithItsExactMessages) {
     ASSERT_FALSE(diags.empty()) << "passed validation";
     const std::string text = gf::format(diags);
     for (const auto& d : diags) EXPECT_EQ(d.file, f.string()) << "every diagnostic names the file";
-    for (const auto& want : lines(expect_file)) EXPECT_NE(text.find(want), std::string::npos) << "missing: " << want << "\ngot:\n" << text;
+    for (const auto& want : lines(expect_file))
+      EXPECT_NE(text.find(want), std::string::npos) << "missing: " << want << "\ngot:\n" << text;
   }
 }
 
@@ -77,8 +78,12 @@ TEST_F(Corpus, OverridesAreValidatedWithTheirOrigin) {
   gf::load_plugins(spec, loader, diags);
   gf::validate(spec, registry, diags);
   std::string text = gf::format(diags);
-  EXPECT_NE(text.find("--set a.kk=1: [node a] unknown param `kk` of add; did you mean `k`?"), std::string::npos) << text;
-  EXPECT_NE(text.find("--set b.mode=negat: [node b] param `mode`: `negat` is not a valid choice"), std::string::npos) << text;
+  EXPECT_NE(text.find("--set a.kk=1: [node a] unknown param `kk` of add; did you mean `k`?"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("--set b.mode=negat: [node b] param `mode`: `negat` is not a valid choice"),
+            std::string::npos)
+      << text;
   EXPECT_NE(text.find("--set zz.k=1: no node `zz`"), std::string::npos) << text;
   EXPECT_NE(text.find("--set novalue: expected node.param=VALUE"), std::string::npos) << text;
   EXPECT_EQ(diags.size(), 4u) << text;  // a.k=9 is fine

@@ -42,7 +42,9 @@ TEST(PluginLoader, NotFoundListsTheFoldersSearched) {
   setenv("GRASPFLOW_PLUGIN_PATH", "/env/one:/env/two", 1);
   std::string e = error_of(l, "nosuch");
   unsetenv("GRASPFLOW_PLUGIN_PATH");
-  EXPECT_NE(e.find("plugin `nosuch` not found: no libgraspflow_nosuch.so in the plugin search path"), std::string::npos) << e;
+  EXPECT_NE(e.find("plugin `nosuch` not found: no libgraspflow_nosuch.so in the plugin search path"),
+            std::string::npos)
+      << e;
   auto first = e.find("/first/folder"), env1 = e.find("/env/one"), env2 = e.find("/env/two");
   ASSERT_NE(first, std::string::npos) << e;
   ASSERT_NE(env1, std::string::npos) << e;
@@ -68,7 +70,9 @@ TEST(PluginLoader, NotAPluginNamesTheMissingEntryPoint) {
   gf::PluginLoader l(r);
   l.add_search_path(kDir);
   std::string e = error_of(l, "noentry");
-  EXPECT_NE(e.find("`" + kDir + "/libgraspflow_noentry.so` is not a graspflow plugin: it does not export the entry point `graspflow_plugin`"),
+  EXPECT_NE(e.find("`" + kDir +
+                   "/libgraspflow_noentry.so` is not a graspflow plugin: it does not export the entry point "
+                   "`graspflow_plugin`"),
             std::string::npos)
       << e;
 }
@@ -78,7 +82,9 @@ TEST(PluginLoader, AbiMismatchGivesBothVersions) {
   gf::PluginLoader l(r);
   l.add_search_path(kDir);
   std::string e = error_of(l, "badabi");
-  EXPECT_NE(e.find("was built for plugin ABI version 99, this graspflow runtime has ABI version 1"), std::string::npos) << e;
+  EXPECT_NE(e.find("was built for plugin ABI version 99, this graspflow runtime has ABI version 1"),
+            std::string::npos)
+      << e;
 }
 
 TEST(PluginLoader, DlopenFailureShowsDlerror) {
@@ -86,7 +92,9 @@ TEST(PluginLoader, DlopenFailureShowsDlerror) {
   gf::PluginLoader l(r);
   l.add_search_path(kDir);
   std::string e = error_of(l, "unresolved");
-  EXPECT_NE(e.find("plugin `unresolved`: cannot load " + kDir + "/libgraspflow_unresolved.so: "), std::string::npos) << e;
+  EXPECT_NE(e.find("plugin `unresolved`: cannot load " + kDir + "/libgraspflow_unresolved.so: "),
+            std::string::npos)
+      << e;
   EXPECT_NE(e.find("undefined symbol: gf_symbol_that_does_not_exist"), std::string::npos) << e;
 }
 
@@ -96,8 +104,8 @@ TEST(PluginLoader, DuplicateStageNamesBothPlugins) {
   l.add_search_path(kDir);
   l.load(kGood + "/libgraspflow_testing.so");
   std::string e = error_of(l, "dupe");
-  EXPECT_NE(e.find("stage `add` is registered twice: by plugin `testing` (" + kGood + "/libgraspflow_testing.so) and by plugin `dupe` (" +
-                   kDir + "/libgraspflow_dupe.so)"),
+  EXPECT_NE(e.find("stage `add` is registered twice: by plugin `testing` (" + kGood +
+                   "/libgraspflow_testing.so) and by plugin `dupe` (" + kDir + "/libgraspflow_dupe.so)"),
             std::string::npos)
       << e;
 }
@@ -106,7 +114,8 @@ TEST(PluginLoader, LoadByPathAndMissingPath) {
   gf::Registry r;
   gf::PluginLoader l(r);
   EXPECT_EQ(l.load(kGood + "/libgraspflow_testing.so").name, "testing");
-  EXPECT_EQ(error_of(l, "/no/such/libgraspflow_x.so"), "plugin file `/no/such/libgraspflow_x.so` does not exist");
+  EXPECT_EQ(error_of(l, "/no/such/libgraspflow_x.so"),
+            "plugin file `/no/such/libgraspflow_x.so` does not exist");
 }
 
 TEST(PluginLoader, LoadAllReportsBrokenPluginsWithoutStopping) {
@@ -116,8 +125,8 @@ TEST(PluginLoader, LoadAllReportsBrokenPluginsWithoutStopping) {
   l.add_search_path(kGood);
   auto errors = l.load_all();  // folder order, then name order: badabi, dupe, noentry, unresolved, testing
   ASSERT_NE(r.find("add"), nullptr);
-  EXPECT_EQ(r.find("add")->plugin, "dupe");        // dupe came first and took `add`
-  EXPECT_EQ(r.find("counter_source"), nullptr);    // testing failed and was rolled back whole
+  EXPECT_EQ(r.find("add")->plugin, "dupe");      // dupe came first and took `add`
+  EXPECT_EQ(r.find("counter_source"), nullptr);  // testing failed and was rolled back whole
   std::string all;
   for (const auto& e : errors) all += e + "\n";
   EXPECT_NE(all.find("ABI version 99"), std::string::npos) << all;

@@ -30,7 +30,8 @@ std::string chain_json(bool with_source, int frames) {
     prev = "src.value";
   }
   for (int i = 0; i < 10; ++i) {
-    j << R"({"id": "n)" << i << R"(", "stage": "add", "in": {"a": ")" << prev << R"("}})" << (i < 9 ? "," : "");
+    j << R"({"id": "n)" << i << R"(", "stage": "add", "in": {"a": ")" << prev << R"("}})"
+      << (i < 9 ? "," : "");
     prev = std::string("n").append(std::to_string(i)).append(".sum");
   }
   j << R"(], "outputs": {"y": ")" << prev << R"("}})";
@@ -96,7 +97,8 @@ class Collect : public benchmark::ConsoleReporter {
   std::map<std::string, double> ns;
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const auto& r : runs)
-      if (r.run_type == Run::RT_Iteration) ns[r.benchmark_name()] = r.GetAdjustedRealTime();  // in ns (default unit)
+      if (r.run_type == Run::RT_Iteration)
+        ns[r.benchmark_name()] = r.GetAdjustedRealTime();  // in ns (default unit)
     ConsoleReporter::ReportRuns(runs);
   }
 };
@@ -108,7 +110,9 @@ int main(int argc, char** argv) {
   g_loader.load("testing");
   benchmark::RegisterBenchmark("direct10", BM_Direct10)->MinTime(0.5);
   benchmark::RegisterBenchmark("embedded10", BM_Embedded10)->MinTime(0.5);
-  benchmark::RegisterBenchmark("stream10_20000frames", BM_Stream10)->Iterations(5)->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("stream10_20000frames", BM_Stream10)
+      ->Iterations(5)
+      ->Unit(benchmark::kMillisecond);
   benchmark::Initialize(&argc, argv);
   Collect rep;
   benchmark::RunSpecifiedBenchmarks(&rep);

@@ -77,9 +77,10 @@ int main() {
   };
   const double md = median(td), mg = median(tg);
   if (sink == 0) std::cerr << "warning: no blob found in the benchmark frame\n";
-  gf::bench::write_figures("bench_graph_overhead", {{"detect_direct_ms", md},
-                                                    {"detect_graph_ms", mg},
-                                                    {"detect_graph_vs_direct_ratio", mg / md},
-                                                    {"detect_blobs_found", sink / std::size_t(rounds * reps * 2)}});
+  gf::bench::write_figures("bench_graph_overhead",
+                           {{"detect_direct_ms", md},
+                            {"detect_graph_ms", mg},
+                            {"detect_graph_vs_direct_ratio", mg / md},
+                            {"detect_blobs_found", sink / std::size_t(rounds * reps * 2)}});
   return 0;
 }

@@ -13,7 +13,9 @@ class OtherAdd final : public gf::Stage {
   explicit OtherAdd(const gf::Params&) {}
   void process(gf::Context&) override {}
 };
-void register_stages(gf::Registry* r) { r->add<OtherAdd>(); }
+void register_stages(gf::Registry* r) {
+  r->add<OtherAdd>();
+}
 }  // namespace
 
 GF_PLUGIN("dupe", "0.0.1", register_stages)

@@ -1,2 +1,4 @@
 // A shared library that is not a graspflow plugin: no `graspflow_plugin` entry point.
-extern "C" int some_other_function() { return 42; }
+extern "C" int some_other_function() {
+  return 42;
+}

@@ -92,7 +92,8 @@ class ToDouble final : public gf::Stage {
     c.param_bool("enabled", true, "a bool, for validation tests");
     return c;
   }
-  explicit ToDouble(const Params& p) : scale_(p.get_double("scale")), negate_(p.get_string("mode") == "negate") {}
+  explicit ToDouble(const Params& p)
+      : scale_(p.get_double("scale")), negate_(p.get_string("mode") == "negate") {}
   void process(Context& ctx) override {
     double v = double(ctx.input<int64_t>(0)) * scale_;
     ctx.output<double>(0, negate_ ? -v : v);
@@ -116,7 +117,8 @@ class FailOn final : public gf::Stage {
   explicit FailOn(const Params& p) : every_(p.get_int("every")) {}
   void process(Context& ctx) override {
     int64_t a = ctx.input<int64_t>(0);
-    if (a % every_ == 0) throw std::runtime_error("value " + std::to_string(a) + " is divisible by " + std::to_string(every_));
+    if (a % every_ == 0)
+      throw std::runtime_error("value " + std::to_string(a) + " is divisible by " + std::to_string(every_));
     ctx.emit(0, ctx.in(0));
   }
 
@@ -166,7 +168,8 @@ class DropOdd final : public gf::Stage {
 class DelayOne final : public gf::Stage {
  public:
   static Contract contract() {
-    Contract c{"delay_one", "Emits the previous frame's value; flushes the last one at the end of the stream"};
+    Contract c{"delay_one",
+               "Emits the previous frame's value; flushes the last one at the end of the stream"};
     c.input("a", "int", "value");
     c.output("a", "int", "previous value");
     c.mark_stateful();
@@ -186,7 +189,8 @@ class DelayOne final : public gf::Stage {
   gf::Packet held_;
 };
 
-// probe_enter (stateless) and probe_leave (stateful) count frames between them, independently of the executor.
+// probe_enter (stateless) and probe_leave (stateful) count frames between them, independently of the
+// executor.
 std::atomic<int64_t> g_between{0}, g_max_between{0};
 class ProbeEnter final : public gf::Stage {
  public:

@@ -78,9 +78,19 @@ struct Contract {
                                std::string unit, std::string doc);
   Contract& param_double_vec(std::string n, std::vector<double> def, std::size_t size, std::string unit,
                              std::string doc);
-  Contract& mark_stateful() { stateful = true; return *this; }
-  Contract& mark_source() { source = true; stateful = true; return *this; }
-  Contract& mark_mixed_timestamps() { mixed_timestamps = true; return *this; }
+  Contract& mark_stateful() {
+    stateful = true;
+    return *this;
+  }
+  Contract& mark_source() {
+    source = true;
+    stateful = true;
+    return *this;
+  }
+  Contract& mark_mixed_timestamps() {
+    mixed_timestamps = true;
+    return *this;
+  }
 
   int input_index(const std::string& n) const;  // -1 when absent
   int output_index(const std::string& n) const;

@@ -34,7 +34,7 @@ class PluginLoader;
 // The result of one frame: the graph outputs by name (empty packets where a branch emitted nothing).
 struct Frame {
   int64_t timestamp_ns = 0;  // the stamp of the outputs (of the first non-empty one), else the source's
-  uint64_t index = 0;  // sequence number from the source, 0-based
+  uint64_t index = 0;        // sequence number from the source, 0-based
   std::vector<std::string> const* names = nullptr;
   std::vector<Packet> outputs;
   std::string dropped_by;  // node that dropped the frame ("" when not dropped)
@@ -46,14 +46,14 @@ struct Frame {
 
 struct StreamOptions {
   int threads = 1;
-  int max_in_flight = 0;  // 0: the graph's value, else 2 x threads
+  int max_in_flight = 0;                                       // 0: the graph's value, else 2 x threads
   std::function<void(uint64_t done, int64_t total)> progress;  // called from the delivery thread
   const std::atomic<bool>* cancel = nullptr;  // when set to true, the source stops (e.g. on SIGINT)
 };
 
 struct RunSummary {
-  uint64_t frames = 0;      // frames produced by the source (or embedded calls)
-  uint64_t delivered = 0;   // frames with at least one graph output
+  uint64_t frames = 0;     // frames produced by the source (or embedded calls)
+  uint64_t delivered = 0;  // frames with at least one graph output
   uint64_t max_in_flight_seen = 0;
   bool cancelled = false;
   double wall_s = 0;

@@ -37,7 +37,7 @@ struct GraphSpec {
   std::string file;  // for messages; empty for graphs built in code
   std::string name, doc;
   std::vector<std::string> plugins;
-  std::vector<std::pair<std::string, std::string>> inputs;   // name -> port type
+  std::vector<std::pair<std::string, std::string>> inputs;  // name -> port type
   std::vector<NodeSpec> nodes;
   std::vector<std::pair<std::string, std::string>> outputs;  // name -> "node.port"
   ErrorPolicy on_error = ErrorPolicy::Stop;

@@ -34,10 +34,10 @@ typedef const gf_plugin_info* (*gf_plugin_entry_fn)(void);
 
 #define GF_PLUGIN_ENTRY_SYMBOL "graspflow_plugin"
 
-#define GF_PLUGIN(NAME, VERSION, REGISTER_FN)                                              \
+#define GF_PLUGIN(NAME, VERSION, REGISTER_FN)                                                  \
   extern "C" __attribute__((visibility("default"))) const gf_plugin_info* graspflow_plugin() { \
-    static const gf_plugin_info info{GF_PLUGIN_ABI_VERSION, NAME, VERSION, REGISTER_FN};    \
-    return &info;                                                                           \
+    static const gf_plugin_info info{GF_PLUGIN_ABI_VERSION, NAME, VERSION, REGISTER_FN};       \
+    return &info;                                                                              \
   }
 
 namespace gf {

@@ -55,7 +55,8 @@ class Context {
   void emit(std::size_t i, Packet p);  // forward a packet as is (fan-out without copy)
 
   // A frame that a stage drops on purpose (e.g. sync with no partner) is counted under this reason.
-  // `frames` > 1 counts several at once (a sync flushing unmatched stamps, a source skipping bad index lines).
+  // `frames` > 1 counts several at once (a sync flushing unmatched stamps, a source skipping bad index
+  // lines).
   void drop(std::string reason, uint64_t frames = 1) {
     drop_reason_ = std::move(reason);
     drop_count_ = frames;

@@ -42,14 +42,14 @@ struct Pose {
 
 // One connected region of a mask.
 struct Blob {
-  cv::Point2d center;                 // centroid of the region's pixels (image coordinates, px)
-  double area_px = 0;                 // pixel count
-  double perimeter_px = 0;            // length of the outer contour
-  cv::Rect bbox;                      // bounding box of the region
-  std::vector<cv::Point> contour;     // outer contour, OpenCV order
-  bool touches_border = false;        // some pixel lies on the image border
-  int label = 0;                      // id of the blob's first component, 1-based (merged blobs keep the first)
-  int parts = 1;                      // connected components merged into this blob (blob_detect)
+  cv::Point2d center;              // centroid of the region's pixels (image coordinates, px)
+  double area_px = 0;              // pixel count
+  double perimeter_px = 0;         // length of the outer contour
+  cv::Rect bbox;                   // bounding box of the region
+  std::vector<cv::Point> contour;  // outer contour, OpenCV order
+  bool touches_border = false;     // some pixel lies on the image border
+  int label = 0;                   // id of the blob's first component, 1-based (merged blobs keep the first)
+  int parts = 1;                   // connected components merged into this blob (blob_detect)
 };
 // `blobs`: largest first. `reason` says why the list is empty ("empty mask", "no blob >= 150 px").
 struct Blobs {
@@ -85,15 +85,15 @@ struct Points {
 // `cylinder`: a fitted cylinder in the world frame.
 struct Cylinder {
   bool valid = false;
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();  // unit direction
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();   // unit direction
   Eigen::Vector3d center = Eigen::Vector3d::Zero();  // centre of the axis segment spanned by the inliers
   double radius_m = 0;
   double length_m = 0;  // inlier extent along the axis
   double yaw_deg = 0;   // atan2(axis.y, axis.x), folded into (-90, 90]
   int inliers = 0;
-  int candidates = 0;   // points the fit saw
-  double rms_m = 0;     // radial residual of the inliers
-  std::string reason;   // why not valid
+  int candidates = 0;  // points the fit saw
+  double rms_m = 0;    // radial residual of the inliers
+  std::string reason;  // why not valid
 };
 
 // `plane`: a support plane n.x + d = 0 in the world frame (n unit, pointing up/out of the support).
@@ -109,9 +109,10 @@ struct Plane {
 struct PlaneEdge {
   bool valid = false;
   Eigen::Vector3d edge_point = Eigen::Vector3d::Zero();  // nearest point of the support's edge
-  Eigen::Vector3d outward = Eigen::Vector3d::UnitX();    // horizontal unit vector from the object out past the edge
-  double distance_m = 0;                                 // object centre to edge, horizontal
-  bool feasible = false;                                 // distance_m <= d_max_m
+  Eigen::Vector3d outward =
+      Eigen::Vector3d::UnitX();  // horizontal unit vector from the object out past the edge
+  double distance_m = 0;         // object centre to edge, horizontal
+  bool feasible = false;         // distance_m <= d_max_m
   double support_height_m = 0;
   Eigen::Isometry3d approach = Eigen::Isometry3d::Identity();  // T_world_body for the side approach
   double approach_yaw_deg = 0;
@@ -129,14 +130,16 @@ struct Verdict {
 struct Grasp {
   enum Mode { None, Top, Side };
   Mode mode = None;
-  Eigen::Vector3d point = Eigen::Vector3d::Zero();  // grasp point, world frame
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();             // grasp point, world frame
   Eigen::Isometry3d approach = Eigen::Isometry3d::Identity();  // T_world_gripper at the approach
-  double yaw_deg = 0;  // gripper yaw in the world
-  std::string reason;  // why None
+  double yaw_deg = 0;                                          // gripper yaw in the world
+  std::string reason;                                          // why None
   std::string point_source;  // what the grasp point came from: "cylinder" (axis segment centre) or "centroid"
 };
 
-inline const char* to_string(Grasp::Mode m) { return m == Grasp::Top ? "top" : m == Grasp::Side ? "side" : "none"; }
+inline const char* to_string(Grasp::Mode m) {
+  return m == Grasp::Top ? "top" : m == Grasp::Side ? "side" : "none";
+}
 inline const char* to_string(BlobClass::Kind k) {
   return k == BlobClass::Lying ? "lying" : k == BlobClass::Standing ? "standing" : "unknown";
 }

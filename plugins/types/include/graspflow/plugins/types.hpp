@@ -1,5 +1,6 @@
-// The shared library that gives the port types of stages/types.hpp their public names (libgraspflow_types.so).
-// Every plugin and app that handles these values links it; linking it registers the types.
+// The shared library that gives the port types of stages/types.hpp their public names
+// (libgraspflow_types.so). Every plugin and app that handles these values links it; linking it registers the
+// types.
 #pragma once
 
 #include <nlohmann/json.hpp>
