@@ -162,6 +162,13 @@ GraphSpec parse_graph(const std::string& text, const std::string& file, std::vec
     GraphSpec s;
     s.file = file;
     return s;
+  } catch (const Json::exception& e) {  // e.g. out_of_range 406: a number too large for a double
+    std::string what = e.what();
+    if (auto p = what.find("] "); p != std::string::npos) what = what.substr(p + 2);
+    diags.push_back({file, "", "", "not valid JSON: " + what});
+    GraphSpec s;
+    s.file = file;
+    return s;
   }
   for (const auto& [ptr, key] : finder.dups) {
     std::string node;

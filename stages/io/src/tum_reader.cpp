@@ -63,7 +63,7 @@ TumSequence open_tum(const std::string& dir) {
     nlohmann::json j;
     try {
       j = nlohmann::json::parse(*cam);
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) {  // parse errors and number overflow
       throw std::runtime_error(file + ": not valid JSON: " + e.what());
     }
     s.camera = camera_from_json(j, file);

@@ -344,6 +344,10 @@ json parse_json_text(const std::string& text, const std::string& file) {
     if (auto k = what.find("]: "); k != std::string::npos) what = what.substr(k + 3);
     throw WorldError(
         {file + ":" + std::to_string(line) + ":" + std::to_string(col) + ": not valid JSON: " + what});
+  } catch (const json::exception& e) {  // e.g. out_of_range 406: a number too large for a double
+    std::string what = e.what();
+    if (auto k = what.find("] "); k != std::string::npos) what = what.substr(k + 2);
+    throw WorldError({file + ": not valid JSON: " + what});
   }
 }
 
