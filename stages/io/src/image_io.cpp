@@ -67,17 +67,27 @@ cv::Mat depth_to_metres(const cv::Mat& raw, double depth_scale) {
   return out;
 }
 
-ImageLoad load_rgb_png(const std::string& path) {
-  ImageLoad r;
+// Reads and decodes a PNG as stored (bit depth and channels unchanged); on failure `r` holds the reason.
+static bool decode_png(const std::string& path, cv::Mat& m, ImageLoad& r) {
   std::vector<uchar> bytes;
-  if (!read_png(path, bytes, r)) return r;
-  cv::Mat m;
+  if (!read_png(path, bytes, r)) return false;
   try {
     m = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception& e) {
-    return fail(path, "unreadable image", std::string("PNG decoder failed: ") + e.what());
+    r = fail(path, "unreadable image", std::string("PNG decoder failed: ") + e.what());
+    return false;
   }
-  if (m.empty()) return fail(path, "unreadable image", "PNG is corrupt (decoder returned no image)");
+  if (m.empty()) {
+    r = fail(path, "unreadable image", "PNG is corrupt (decoder returned no image)");
+    return false;
+  }
+  return true;
+}
+
+ImageLoad load_rgb_png(const std::string& path) {
+  ImageLoad r;
+  cv::Mat m;
+  if (!decode_png(path, m, r)) return r;
   if (m.depth() == CV_16U) m.convertTo(m, CV_8U, 1.0 / 257.0);
   if (m.depth() != CV_8U) return fail(path, "unreadable image", "unsupported PNG sample format");
   switch (m.channels()) {
@@ -98,15 +108,8 @@ ImageLoad load_rgb_png(const std::string& path) {
 
 ImageLoad load_depth_png(const std::string& path, double depth_scale) {
   ImageLoad r;
-  std::vector<uchar> bytes;
-  if (!read_png(path, bytes, r)) return r;
   cv::Mat m;
-  try {
-    m = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    return fail(path, "unreadable image", std::string("PNG decoder failed: ") + e.what());
-  }
-  if (m.empty()) return fail(path, "unreadable image", "PNG is corrupt (decoder returned no image)");
+  if (!decode_png(path, m, r)) return r;
   if (m.type() != CV_16UC1)
     return fail(path, "wrong depth format",
                 std::string("depth PNG is ") + depth_name(m.depth()) + " with " +
