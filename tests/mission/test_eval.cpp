@@ -3,25 +3,15 @@
 // regression fails CI without the test depending on the last digit of a 10-trial mean.
 #include <gtest/gtest.h>
 
+#include "mission_env.hpp"
+
 #include "graspflow/mission/eval.hpp"
 
 using namespace gf::mission;
 
 namespace {
 
-struct Env {
-  gf::Registry registry;
-  gf::PluginLoader loader{registry};
-  std::unique_ptr<Perception> per;
-  Env() {
-    loader.add_search_path(GF_BINARY_DIR "/plugins");
-    per = std::make_unique<Perception>(loader, GF_SOURCE_DIR "/graphs");
-  }
-};
-Env& env() {
-  static Env e;
-  return e;
-}
+using test_support::env;
 
 nlohmann::json run(Protocol p, Odometry o) {
   EvalConfig cfg;

@@ -3,6 +3,8 @@
 // command line's usage errors and world rejection.
 #include <gtest/gtest.h>
 
+#include "mission_env.hpp"
+
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
@@ -15,19 +17,7 @@ using namespace gf::mission;
 
 namespace {
 
-struct Env {
-  gf::Registry registry;
-  gf::PluginLoader loader{registry};
-  std::unique_ptr<Perception> per;
-  Env() {
-    loader.add_search_path(GF_BINARY_DIR "/plugins");
-    per = std::make_unique<Perception>(loader, GF_SOURCE_DIR "/graphs");
-  }
-};
-Env& env() {
-  static Env e;
-  return e;
-}
+using test_support::env;
 
 gf::sim::Object cylinder(const std::string& id, Eigen::Vector3d p, bool standing, double yaw_deg = 0) {
   gf::sim::Object o;
