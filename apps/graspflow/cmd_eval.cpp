@@ -105,7 +105,7 @@ Registrar reg(
         std::string protocol = "top", odometry = "perfect", out, graphs, worlds;
         int trials = 50, jobs = 1;
         uint64_t seed = 1;
-        bool json = false, map = false;
+        bool json = false, map = true;
         PluginOptions plugins;
       };
       auto o = std::make_shared<Opts>();
@@ -129,9 +129,9 @@ Registrar reg(
           "Folder for trials.csv, eval.json, table.txt and the PNG plots (mission: also timing.json)");
       app.add_option("--graphs", o->graphs, "Folder holding detect.json, top_grasp.json, side_grasp.json");
       app.add_flag("--json", o->json, "Print one JSON object instead of the table");
-      app.add_flag("--map", o->map,
+      app.add_flag("--map,!--no-map", o->map,
                    "mission: check every flight against the occupancy map and plan around what blocks it "
-                   "(OctoMap + OMPL; experimental)");
+                   "(OctoMap + OMPL; the default); --no-map flies unchecked");
       o->plugins.add_to(app);
       app.footer(
           "Examples:\n"

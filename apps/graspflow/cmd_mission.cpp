@@ -17,7 +17,7 @@ Registrar reg(
         std::string world, odometry = "perfect", out, graphs;
         uint64_t seed = 1;
         double budget_s = 0;
-        bool json = false, map = false;
+        bool json = false, map = true;
         PluginOptions plugins;
       };
       auto o = std::make_shared<Opts>();
@@ -32,9 +32,11 @@ Registrar reg(
       app.add_option("--budget", o->budget_s,
                      "Flight budget (s): then the drone returns and lands (default: from the scan)")
           ->check(CLI::NonNegativeNumber);
-      app.add_flag("--map", o->map,
-                   "Check every flight against the occupancy map built from the depth frames and plan around "
-                   "what blocks it (OctoMap + OMPL; experimental: it still refuses free poses)");
+      app.add_flag(
+          "--map,!--no-map", o->map,
+          "Check every flight against the occupancy map built from the depth frames (a survey of the "
+          "room first) and plan around what blocks it (OctoMap + OMPL; the default). --no-map flies "
+          "every flight as asked, unchecked: the drone then hits furniture in unseen rooms");
       o->plugins.add_to(app);
       app.footer("Example: graspflow mission --odometry noisy --out out/mission");
       return [o] {

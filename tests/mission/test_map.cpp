@@ -8,6 +8,7 @@
 #include <random>
 
 #include "graspflow/mission/occupancy_map.hpp"
+#include "graspflow/stages/sim/simulator.hpp"
 #include "test_map_env.hpp"
 
 using namespace gf::mission;
@@ -109,6 +110,49 @@ TEST(OccupancyMap, ShelfOccupiedFloorFreePerfectPose) {
 
 TEST(OccupancyMap, ShelfOccupiedFloorFreeNoisyPose) {
   expect_room(true);
+}
+
+// One frame from 2 m over an empty floor, with the octree's rays 16 px apart (6.4 cm on the floor: more
+// than a voxel): every column under the view is open below the scan layer, because the end point of every
+// second pixel marks its column seen. With the end points as sparse as the rays, some columns stay
+// unknown, hence blocked, in the middle of an empty floor.
+TEST(OccupancyMap, EveryColumnInViewIsOpenThoughTheRaysAreSparse) {
+  for (int column_step : {2, 16}) {
+    gf::sim::World w;
+    OccupancyMapConfig c = room_config();
+    c.pixel_step = 16;
+    c.column_step = column_step;
+    OccupancyMap map(c);
+    gf::sim::Simulator sim(w, 3);
+    const gf::Camera cam = sim.camera();
+    const Eigen::Isometry3d T = test_support::down_camera({1.0, 0.0, 2.0});
+    map.insert_depth(sim.render(T, 33000000).depth, {cam.fx, cam.fy, cam.cx, cam.cy}, T);
+    // The view's footprint on the floor is about 2.4 x 1.8 m; test its inner 1.6 x 1.2 m.
+    int n = 0, open = 0;
+    for (double x = 0.2; x <= 1.8; x += 0.013)
+      for (double y = -0.6; y <= 0.6; y += 0.017) {
+        ++n;
+        open += !map.blocked({x, y, 0.3});
+      }
+    SCOPED_TRACE(::testing::Message() << "column_step " << column_step);
+    if (column_step == 2)
+      EXPECT_EQ(open, n);
+    else
+      EXPECT_LT(open, n);  // the failure this guards against
+  }
+}
+
+// A blocked voxel says why, in words a person can check against the room.
+TEST(OccupancyMap, WhyAVoxelIsBlocked) {
+  gf::sim::World w;
+  w.shelves.push_back(shelf({1.0, 0, 0.4}, {0.6, 1.0, 0.8}));
+  OccupancyMap map(room_config());
+  scan_world(w, map, 0.2, 1.8, -0.4, 0.4, 1.6, 0.4);
+  EXPECT_TRUE(map.why_blocked({1.0, 0.0, 0.82}) == "seen occupied" ||
+              map.why_blocked({1.0, 0.0, 0.78}) == "seen occupied");
+  EXPECT_EQ(map.why_blocked({1.0, 0.0, 0.4}).substr(0, 33), "unknown, under something seen at ");
+  EXPECT_EQ(map.why_blocked({3.8, 1.8, 0.4}), "unknown, its column never seen");
+  EXPECT_EQ(map.why_blocked({30, 0, 0.4}), "outside the map, below the scan layer");
 }
 
 // Under a surface seen from above (the inside of a box, its shadow) nothing is assumed free, even right

@@ -194,10 +194,9 @@ TEST(MissionMemory, ARefusedObjectIsNeverApproachedAgain) {
 }
 
 // Every mission over generated worlds ends (the table's argument, the budget; never the transition guard)
-// without a collision when its flights are checked against the occupancy map (--map). The generator's
-// worlds are not in the repository and nobody tuned on them. Without the map the drone does collide in
-// these rooms (10 of these 20 worlds): that is why the map exists; it is not yet the default because it
-// still refuses free poses (README, "The map and the planner").
+// without a collision, its flights checked against the occupancy map (the default). The generator's
+// worlds are not in the repository and nobody tuned on them. Without the map (--no-map) the drone does
+// collide in these rooms (10 of these 20 worlds): that is why the map exists.
 TEST(MissionProperty, EveryMissionOnGeneratedWorldsTerminatesWithoutCollision) {
   int worlds = 0, objects = 0;
   for (int k = 0; k < 20; ++k) {
@@ -220,6 +219,33 @@ TEST(MissionProperty, EveryMissionOnGeneratedWorldsTerminatesWithoutCollision) {
   }
   EXPECT_EQ(worlds, 20);
   EXPECT_GT(objects, 10);  // the worlds hold objects the missions processed
+}
+
+// From above a red ball at a shelf edge is the same circle as a standing cylinder, and it passes the side
+// branch's edge test; the forward view fits no cylinder to it, so it is refused, never grasped.
+TEST(MissionSide, ARedBallAtAShelfEdgeIsNeverGrasped) {
+  gf::sim::World w = small_world();
+  w.objects.erase(w.objects.begin(), w.objects.begin() + 3);  // keep the blue box only
+  gf::sim::Object ball;
+  ball.id = "ball";
+  ball.shape = gf::sim::Shape::Sphere;
+  ball.radius = 0.05;
+  ball.position = {1.71, -0.1, 0.85};  // 0.06 m from the front edge
+  w.objects.push_back(ball);
+  for (auto odo : {Odometry::Perfect, Odometry::Noisy}) {
+    MissionConfig cfg;
+    cfg.drone.odometry = odo;
+    cfg.seed = 5;
+    MissionReport r = Mission(w, cfg, *env().per).run();
+    const ObjectReport* o = find(r, "ball");
+    ASSERT_NE(o, nullptr) << "the ball was not processed";
+    EXPECT_FALSE(o->grasped);
+    EXPECT_GE(count(r.log, "SIDE_DESCEND", "SIDE_PLAN"), 1)
+        << "the ball never reached the forward view: " << o->reason;
+    EXPECT_EQ(count(r.log, "SIDE_PLAN", "GRASP"), 0) << o->reason;
+    EXPECT_NE(o->reason.find("fits no cylinder"), std::string::npos) << o->reason;
+    EXPECT_EQ(r.collisions, 0);
+  }
 }
 
 TEST(MissionCli, UsageErrorsAndWorldRejection) {

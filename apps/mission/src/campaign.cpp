@@ -234,6 +234,14 @@ double grasp_pose_clearance(const sim::World& w, const sim::Object& o, const Dro
   for (const auto& s : w.shelves)
     clear =
         std::min(clear, sim::yawed_box_distance(centre, half, yaw_deg, s.center, 0.5 * s.size, s.yaw_deg));
+  // Every other object too: a cylinder standing on the floor beside the target blocks the body as a shelf
+  // does.
+  for (const auto& other : w.objects) {
+    if (&other == &o) continue;
+    double oy = 0;
+    const Eigen::Vector3d oh = sim::object_half_extents(other, &oy);
+    clear = std::min(clear, sim::yawed_box_distance(centre, half, yaw_deg, other.position, oh, oy));
+  }
   return clear;
 }
 
@@ -350,7 +358,7 @@ std::string CampaignReport::table() const {
   if (cfg.odometry == Odometry::Noisy) o << drone_model << "\n";
   o << fmt("  %-28s %d / %d  (%.3f)\n", "grasped / graspable", f.grasped, f.graspable,
            ratio(f.grasped, f.graspable));
-  o << fmt("  %-28s %d / %d  (grasp pose clear of furniture by %.2f m in the truth)\n",
+  o << fmt("  %-28s %d / %d  (grasp pose clear of furniture and objects by %.2f m in the truth)\n",
            "grasped / clear graspable", f.grasped_clear, f.clear, kClearance);
   o << fmt("  %-28s %d\n", "false grasps", f.false_grasps);
   o << fmt("  %-28s %d\n", "collisions", f.collisions);

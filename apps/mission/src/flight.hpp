@@ -9,7 +9,7 @@
 // take-off the launch column (the body at the start and the column above it to the scan layer) is
 // declared free: the drone stands there and climbs straight up into space nobody has seen yet.
 //
-// With FlightConfig::use_map off (the default for now) nothing is checked and no map is built: every
+// With FlightConfig::use_map off (--no-map) nothing is checked and no map is built: every
 // flight is flown as asked, as before the map existed.
 //
 // A refused flight leaves the drone where it was (set-point unchanged) and says why, in words a person can

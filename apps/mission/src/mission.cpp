@@ -64,11 +64,7 @@ Mission::Impl::Impl(const sim::World& w, MissionConfig c, Perception& p)
       camera(sim.camera()) {
   camera.T_body_camera = cfg.drone.T_body_camera();
   // One more depth frame for the map, from where the drone is (the flight looks before it descends).
-  flight.set_look([this] {
-    const BodyPose est = drone.odometry();
-    const int64_t ts = drone.time_ns() + (++tick);
-    flight.observe(sim.render(drone.true_camera(), ts), drone.camera_from(est), camera);
-  });
+  flight.set_look([this] { look(); });
   if (cfg.gripper_margin_cm < 0) cfg.gripper_margin_cm = cfg.drone.odometry == Odometry::Noisy ? 6.0 : 2.0;
   cruise_cam_z = w.drone.scan_altitude_m;
   ScanConfig sc;
@@ -81,6 +77,17 @@ Mission::Impl::Impl(const sim::World& w, MissionConfig c, Perception& p)
   sc.fx = w.camera.fx;
   sc.fy = w.camera.fy;
   scan = plan_lawnmower(sc);
+  // The survey covers the area grown by the body's reach and the clearance, so that the space a body
+  // beside an object at the area's border occupies has been seen before any descent there; with no
+  // overlap (the map needs coverage, not detection margins).
+  {
+    ScanConfig s2 = sc;
+    const double grow =
+        cfg.drone.body_half_extents_m.head<2>().norm() + std::max(0.10, cfg.flight.clearance_m) + 0.05;
+    s2.area = {sc.area[0] - grow, sc.area[1] - grow, sc.area[2] + grow, sc.area[3] + grow};
+    s2.overlap = 0;
+    survey_plan = plan_lawnmower(s2);
+  }
   rep.odometry = to_string(cfg.drone.odometry);
   rep.gripper_margin_cm = cfg.gripper_margin_cm;
   rep.windows = int(scan.windows.size());
@@ -92,6 +99,8 @@ Mission::Impl::Impl(const sim::World& w, MissionConfig c, Perception& p)
 double Mission::Impl::default_budget_s() const {
   double path = 0;
   Eigen::Vector2d at = world.drone.start.head<2>();
+  if (cfg.flight.use_map)  // the survey first
+    for (const auto& w : survey_plan.windows) path += (w - at).norm(), at = w;
   for (const auto& w : scan.windows) path += (w - at).norm(), at = w;
   path += (world.drone.start.head<2>() - at).norm();
   return path / cfg.drone.v_max_mps + cfg.budget_per_window_s * double(scan.windows.size());

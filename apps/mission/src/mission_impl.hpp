@@ -107,6 +107,7 @@ struct Mission::Impl {
   Flight flight;
   gf::Camera camera;
   ScanPlan scan;
+  ScanPlan survey_plan;  // the scan area grown by the body's reach: every pose near an object is seen
   MissionReport rep;
   State state = State::TakeOff;
   std::size_t window = 0;
@@ -159,6 +160,20 @@ struct Mission::Impl {
   void close_object();
   BodyPose window_pose(std::size_t i) const;
   Step take_off();
+  // One more depth frame into the map, from where the drone is.
+  void look();
+  // The survey: every scan window flown once at the scan altitude, a depth frame into the map at each,
+  // before anything is approached (a descent is then planned in a room seen whole). Returns the windows
+  // flown.
+  int survey();
+  // A safe body pose that puts the camera `height` above `p` (or higher, up to the scan altitude, or up
+  // to `max_offset_m` beside it) at one of `yaws`: the first free candidate, nearest the one asked for.
+  // nullopt and `why` (the reason the asked-for pose is unsafe) when none is free.
+  std::optional<BodyPose> safe_view(const Eigen::Vector3d& p, double height, const std::vector<double>& yaws,
+                                    std::string* why, double max_offset_m = 0.10,
+                                    double* chosen_height = nullptr) const;
+  // Fly to a safe view (safe_view, then fly_safe); on success `height` is the view's height above `p`.
+  FlightResult fly_view(const Eigen::Vector3d& p, double& height, const std::vector<double>& yaws);
   Step scan_next();
   Step detect();
   Step approach();

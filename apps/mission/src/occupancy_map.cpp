@@ -94,6 +94,26 @@ int OccupancyMap::insert_depth(const cv::Mat& depth, const PinholeIntrinsics& k,
       cloud.push_back(float(pw.x()), float(pw.y()), float(pw.z()));
     }
   }
+  // The column rule's evidence from every `column_step`-th pixel: the ray ends in its column at the
+  // surface it hit, so the column is seen down to there and something stands up to there (the floor
+  // excepted). The octree's rays are sparser than the voxels at range (16 px at 2 m is 6 cm); without
+  // this, columns that no sparse ray ended in would stay unknown, hence blocked, far from any furniture.
+  const int cs = std::max(1, cfg_.column_step);
+  const double max_r2 = cfg_.max_range_m * cfg_.max_range_m;
+  for (int v = cs / 2; v < depth.rows; v += cs) {
+    const float* row = depth.ptr<float>(v);
+    for (int u = cs / 2; u < depth.cols; u += cs) {
+      const float z = row[u];
+      if (!(z > 0) || !std::isfinite(z)) continue;
+      const Eigen::Vector3d pc((u - k.cx) / k.fx * z, (v - k.cy) / k.fy * z, z);
+      if (pc.squaredNorm() > max_r2) continue;
+      int ix, iy, iz;
+      if (!grid_key(o + R * pc, ix, iy, iz)) continue;
+      const std::size_t col = std::size_t(iy) * nx_ + ix;
+      column_low_[col] = int16_t(std::min(int(column_low_[col]), iz));
+      if (iz >= floor_iz_) column_top_[col] = int16_t(std::max(int(column_top_[col]), iz));
+    }
+  }
   octomap::KeySet free_cells, occupied_cells;
   const octomap::point3d origin(float(o.x()), float(o.y()), float(o.z()));
   tree.computeDiscreteUpdate(cloud, origin, free_cells, occupied_cells, cfg_.max_range_m);
@@ -138,6 +158,30 @@ bool OccupancyMap::blocked(const Eigen::Vector3d& p) const {
   int ix, iy, iz;
   grid_key(p, ix, iy, iz);
   return blocked_idx(ix, iy, iz);
+}
+
+std::string OccupancyMap::why_blocked(const Eigen::Vector3d& p) const {
+  int ix, iy, iz;
+  if (!grid_key(p, ix, iy, iz)) return "outside the map, below the scan layer";
+  const double r = cfg_.resolution_m, z0 = cfg_.bounds_min.z();
+  auto z_of = [&](int k) { return z0 + (k + 0.5) * r; };
+  char buf[160];
+  switch (Cell(grid_[std::size_t(index(ix, iy, iz))])) {
+    case Cell::Occupied:
+      return "seen occupied";
+    case Cell::Free:
+      return "seen free";
+    case Cell::Unknown:
+      break;
+  }
+  const std::size_t col = std::size_t(iy) * nx_ + ix;
+  if (column_low_[col] >= nz_) return "unknown, its column never seen";
+  if (column_top_[col] >= iz) {
+    std::snprintf(buf, sizeof buf, "unknown, under something seen at z %.2f", z_of(column_top_[col]));
+    return buf;
+  }
+  std::snprintf(buf, sizeof buf, "unknown, its column seen only from z %.2f up", z_of(column_low_[col]));
+  return buf;
 }
 
 namespace {

@@ -3,9 +3,9 @@
 #include "mission_impl.hpp"
 
 #include <filesystem>
-#include <stdexcept>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 namespace gf::mission {
 using namespace detail;

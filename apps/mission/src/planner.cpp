@@ -81,7 +81,7 @@ BodyPose lerp(const BodyPose& a, const BodyPose& b, double s) {
 Planner::Planner(const OccupancyMap& map, const DroneModel& model, PlannerConfig cfg)
     : map_(map), model_(model), cfg_(std::move(cfg)) {
   static const bool quiet = [] {
-    ompl::msg::setLogLevel(ompl::msg::LOG_ERROR);
+    ompl::msg::setLogLevel(ompl::msg::LOG_NONE);  // our refusal reasons say it
     return true;
   }();
   (void)quiet;
@@ -236,7 +236,9 @@ std::vector<BodyPose> Planner::search(const BodyPose& a, const BodyPose& b, cons
 
 FlightPlan Planner::plan(const BodyPose& from, const std::vector<BodyPose>& waypoints) const {
   FlightPlan f;
-  const OrientedBox excuse = body_box(from, cfg_.clearance_m);
+  // Where the drone is now is excused (it is there; its own box may graze a voxel seen since), as large
+  // as OMPL's validity check sees it, so that a search can start.
+  const OrientedBox excuse = body_box(from, cfg_.clearance_m + map_.resolution());
   Trajectory direct = plan_flight(model_, from, waypoints);
   if (direct.segments() == 0) {
     f.ok = true;
@@ -248,8 +250,9 @@ FlightPlan Planner::plan(const BodyPose& from, const std::vector<BodyPose>& wayp
   const BodyPose& goal = waypoints.back();
   Eigen::Vector3d v;
   if (!pose_free(goal, &v, &excuse)) {
-    f.reason = fmt("goal pose blocked: clearance %.2f m < %.2f m (voxel at (%.2f, %.2f, %.2f))",
-                   clearance(goal, cfg_.clearance_m), cfg_.clearance_m, v.x(), v.y(), v.z());
+    f.reason = fmt("goal pose blocked: clearance %.2f m < %.2f m (voxel at (%.2f, %.2f, %.2f): %s)",
+                   clearance(goal, cfg_.clearance_m), cfg_.clearance_m, v.x(), v.y(), v.z(),
+                   map_.why_blocked(v).c_str());
     return f;
   }
   TrajectoryCheck c = check(direct, &excuse);
@@ -265,12 +268,15 @@ FlightPlan Planner::plan(const BodyPose& from, const std::vector<BodyPose>& wayp
     const BodyPose a = pts.back();
     Trajectory leg = plan_flight(model_, a, {w});
     if (leg.segments() == 0) continue;
-    if (check(leg, &excuse).free) {
+    const TrajectoryCheck lc = check(leg, &excuse);
+    if (lc.free) {
       pts.push_back(w);
       continue;
     }
     if (std::abs(w.roll - a.roll) > 1e-6) {
-      f.reason = fmt("blocked while changing mode at (%.2f, %.2f, %.2f)", a.p.x(), a.p.y(), a.p.z());
+      f.reason =
+          fmt("blocked while changing mode at (%.2f, %.2f, %.2f) (voxel at (%.2f, %.2f, %.2f): %s)", a.p.x(),
+              a.p.y(), a.p.z(), lc.voxel.x(), lc.voxel.y(), lc.voxel.z(), map_.why_blocked(lc.voxel).c_str());
       return f;
     }
     if (!pose_free(w, &v, &excuse)) {

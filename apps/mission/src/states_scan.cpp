@@ -30,16 +30,17 @@ void Mission::Impl::open_object(int track) {
 }
 
 // A refused step: view again from a better pose (re-centred on the latest estimate, higher), at most
-// max_retries times; then the object is not graspable.
+// max_retries times; then the object is not graspable. A retry whose flight is refused refuses the object
+// and counts no retry (the state table's progress argument: a refusal is the end, not a retry).
 Mission::Impl::Step Mission::Impl::retry(State again, const std::string& why) {
   if (cur.retries >= cfg.max_retries) return refuse(why + fmt(" (after %d retries)", cur.retries));
-  ++cur.retries;
-  view_height += cfg.retry_climb_m;
+  double h = view_height + cfg.retry_climb_m;
   if (again != State::Classify) {
-    Eigen::Vector3d cam = target + Eigen::Vector3d(0, 0, view_height);
-    if (auto f = flight.fly_safe(flight.body_for_camera(cam, drone.setpoint().yaw, 0)); !f)
+    if (auto f = fly_view(target, h, {drone.setpoint().yaw}); !f)
       return refuse(why + "; no safe pose to view again: " + f.reason);
   }
+  ++cur.retries;
+  view_height = h;
   return {Outcome::Retry, "retry " + std::to_string(cur.retries) + "/" + std::to_string(cfg.max_retries) +
                               ": " + why + fmt("; view again from %.2f m above", view_height)};
 }
@@ -73,12 +74,81 @@ Mission::Impl::Step Mission::Impl::take_off() {
   BodyPose up = drone.setpoint();
   up.p.z() = flight.body_for_camera({0, 0, cruise_cam_z}, 0, 0).p.z();
   flight.fly_to(up);
+  std::string surveyed;
+  if (cfg.flight.use_map) {
+    const int n = survey();
+    surveyed = fmt("; surveyed %d/%d windows into the map (%zu occupied voxels)", n,
+                   int(survey_plan.windows.size()), flight.map().occupied_voxels());
+  }
   return {Outcome::Next,
           fmt("at scan altitude %.2f m; %d windows over [%.2f, %.2f, %.2f, %.2f], footprint %.2f x %.2f m; "
-              "flight budget %.0f s",
+              "flight budget %.0f s%s",
               cruise_cam_z, int(scan.windows.size()), world.drone.scan_area[0], world.drone.scan_area[1],
               world.drone.scan_area[2], world.drone.scan_area[3], scan.footprint_m.x(), scan.footprint_m.y(),
-              budget_s)};
+              budget_s, surveyed.c_str())};
+}
+
+void Mission::Impl::look() {
+  const BodyPose est = drone.odometry();
+  const int64_t ts = drone.time_ns() + (++tick);
+  flight.observe(sim.render(drone.true_camera(), ts), drone.camera_from(est), camera);
+}
+
+int Mission::Impl::survey() {
+  int flown = 0;
+  look();
+  for (const auto& w : survey_plan.windows) {
+    if (!flight.fly_safe(flight.body_for_camera({w.x(), w.y(), cruise_cam_z}, 0, 0))) continue;
+    look();
+    ++flown;
+  }
+  return flown;
+}
+
+std::optional<BodyPose> Mission::Impl::safe_view(const Eigen::Vector3d& p, double height,
+                                                 const std::vector<double>& yaws, std::string* why,
+                                                 double max_offset_m, double* chosen) const {
+  const double top = std::max(height, cruise_cam_z - p.z());
+  std::vector<Eigen::Vector2d> offsets{Eigen::Vector2d::Zero()};
+  for (double r = 0.05; r <= max_offset_m + 1e-9; r += 0.05)
+    for (int k = 0; k < 8; ++k) offsets.emplace_back(r * std::cos(k * kPi / 4), r * std::sin(k * kPi / 4));
+  bool first = true;
+  for (double h = height;; h = std::min(top, h + 0.15)) {
+    for (const auto& o : offsets)
+      for (double yaw : yaws) {
+        BodyPose b = flight.body_for_camera(p + Eigen::Vector3d(o.x(), o.y(), h), yaw, 0);
+        std::string u = flight.unsafe(b);
+        if (u.empty()) {
+          if (chosen) *chosen = h;
+          return b;
+        }
+        if (first && why) *why = u;
+        first = false;
+      }
+    if (h >= top) break;
+  }
+  return std::nullopt;
+}
+
+FlightResult Mission::Impl::fly_view(const Eigen::Vector3d& p, double& height,
+                                     const std::vector<double>& yaws) {
+  std::string why;
+  double h = height;
+  auto b = safe_view(p, height, yaws, &why, 0.10, &h);
+  if (cfg.flight.use_map && (!b || h > height + 1e-6)) {
+    // The space around the object may not have been seen low enough (a corner of the room, the shadow of
+    // furniture): look from straight above it at the scan altitude first, then search again.
+    const BodyPose above = flight.body_for_camera({p.x(), p.y(), cruise_cam_z}, drone.setpoint().yaw, 0);
+    if (flight.fly_safe(above)) {
+      look();
+      h = height;
+      b = safe_view(p, height, yaws, &why, 0.10, &h);
+    }
+  }
+  if (!b) return {false, "no free view pose up to the scan altitude; asked-for pose: " + why};
+  if (auto f = flight.fly_safe(*b); !f) return f;
+  height = h;
+  return {};
 }
 
 Mission::Impl::Step Mission::Impl::scan_next() {
@@ -141,8 +211,8 @@ Mission::Impl::Step Mission::Impl::detect() {
 }
 
 Mission::Impl::Step Mission::Impl::approach() {
-  Eigen::Vector3d cam = target + Eigen::Vector3d(0, 0, view_height);
-  if (auto f = flight.fly_safe(flight.body_for_camera(cam, drone.setpoint().yaw, 0)); !f)
+  const double yaw = drone.setpoint().yaw;
+  if (auto f = fly_view(target, view_height, {yaw, yaw + kPi / 4, yaw - kPi / 4}); !f)
     return refuse("no safe pose above the object: " + f.reason);
   return {Outcome::Next, fmt("camera %.2f m above the blob at %s", view_height, vec3(target).c_str())};
 }

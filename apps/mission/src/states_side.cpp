@@ -104,9 +104,26 @@ BodyPose Mission::Impl::side_pose(double roll, double extra) const {
   return b;
 }
 
+// The approach pose at object height, in tricopter mode; where the flat body does not fit there (between
+// two shelves, beside a tall one) the approach pose at the climb height instead: the climb then hovers.
+// With the map, the drone first looks from the scan altitude straight above the approach pose: the climb
+// and the roll need the space around it, which the survey may not have covered (it lies up to the
+// approach distance outside the scan area).
 Mission::Impl::Step Mission::Impl::side_approach() {
-  if (auto f = flight.fly_safe(side_pose(0, 0)); !f) return refuse("no safe side approach: " + f.reason);
-  return {Outcome::Next, "at the approach pose, object height, tricopter mode"};
+  if (cfg.flight.use_map) {
+    const Eigen::Vector3d a = side_pose(0, 0).p;
+    if (flight.fly_safe(flight.body_for_camera({a.x(), a.y(), cruise_cam_z}, side_yaw, 0))) look();
+  }
+  const std::string low = flight.unsafe(side_pose(0, 0));
+  if (low.empty()) {
+    if (auto f = flight.fly_safe(side_pose(0, 0)); f)
+      return {Outcome::Next, "at the approach pose, object height, tricopter mode"};
+  }
+  if (auto f = flight.fly_safe(side_pose(0, cfg.side_climb_m)); !f)
+    return refuse("no safe side approach: " + (low.empty() ? f.reason : low + "; from above: " + f.reason));
+  return {Outcome::Next, fmt("at the approach pose %.1f m above object height, tricopter mode (at object "
+                             "height: %s)",
+                             cfg.side_climb_m, low.empty() ? "no flight" : low.c_str())};
 }
 Mission::Impl::Step Mission::Impl::side_climb() {
   if (auto f = flight.fly_to(side_pose(0, cfg.side_climb_m)); !f) return refuse("no safe climb: " + f.reason);
@@ -150,6 +167,15 @@ Mission::Impl::Step Mission::Impl::side_plan() {
     if (i == 0) overlay(v, "side_plan", std::string("side plan: ") + to_string(g.mode) + " " + g.reason, &g);
     if (cen && cen->valid) centroid_copy = *cen, last_centroid = &centroid_copy;
     ++f.n;
+    // The mission grasps only what the forward view fits as a cylinder: from above, a standing cylinder
+    // and a ball are the same circle, and the estimator's cap or centroid fall-backs would plan on either.
+    if (g.mode == gf::Grasp::Side && g.point_source != "cylinder") {
+      g.mode = gf::Grasp::None;
+      g.reason = "the forward view fits no cylinder (" +
+                 (cyl ? (cyl->valid ? "radius " + fmt("%.3f m", cyl->radius_m) : cyl->reason)
+                      : std::string("no fit")) +
+                 "); the planner's " + g.point_source + " fall-back is not grasped";
+    }
     if (g.mode == gf::Grasp::Side)
       f.add(g);
     else if (f.refusal.empty())

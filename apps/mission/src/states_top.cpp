@@ -11,9 +11,9 @@ double Mission::Impl::nearest_equivalent_yaw(double yaw) const {
 
 Mission::Impl::Step Mission::Impl::top_align() {
   double yaw = nearest_equivalent_yaw(plan.yaw_deg * kDeg);
-  Eigen::Vector3d cam = target + Eigen::Vector3d(0, 0, view_height);
-  if (auto f = flight.fly_safe(flight.body_for_camera(cam, yaw, 0)); !f)
+  if (auto f = fly_view(target, view_height, {yaw, yaw + kPi}); !f)
     return refuse("no safe pose to align the gripper: " + f.reason);
+  yaw = drone.setpoint().yaw;
   return {Outcome::Next, fmt("gripper axis on the cylinder axis: yaw %.1f deg, camera above %s", yaw / kDeg,
                              vec3(target).c_str())};
 }

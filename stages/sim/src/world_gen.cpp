@@ -462,6 +462,13 @@ double distance_to_furniture(const World& w, const Eigen::Vector3d& p) {
   return best;
 }
 
+Eigen::Vector3d object_half_extents(const Object& o, double* yaw_deg) {
+  const Rect f = footprint(o);
+  const auto z = z_extent(o);
+  if (yaw_deg) *yaw_deg = f.yaw_deg;
+  return {f.h.x(), f.h.y(), 0.5 * (z[1] - z[0])};
+}
+
 double yawed_box_distance(const Eigen::Vector3d& ca, const Eigen::Vector3d& ha, double yaw_a_deg,
                           const Eigen::Vector3d& cb, const Eigen::Vector3d& hb, double yaw_b_deg) {
   const Rect a{ca.head<2>(), ha.head<2>(), yaw_a_deg}, b{cb.head<2>(), hb.head<2>(), yaw_b_deg};

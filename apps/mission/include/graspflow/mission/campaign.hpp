@@ -50,7 +50,7 @@ struct CampaignConfig {
   sim::WorldGenRanges ranges;  // of the generated worlds (the defaults are issue 8's)
   Odometry odometry = Odometry::Perfect;
   int jobs = 1;
-  bool use_map = false;                   // FlightConfig::use_map of every mission (eval --map)
+  bool use_map = true;                    // FlightConfig::use_map of every mission (eval --no-map: off)
   std::string graphs_dir;                 // "" = default_graphs_dir()
   std::vector<std::string> plugin_paths;  // searched first (then GRASPFLOW_PLUGIN_PATH, build, install)
   // Called after each world, serialized (from the worker threads): worlds done, total, seconds since start.
@@ -62,10 +62,11 @@ struct CampaignObject {
   std::string id, shape, color;  // color: "red" or "other"
   std::string truth_decision = "none";
   bool standing = false;
-  double furniture_m = -1;   // centre to the nearest side of any furniture (-1: no furniture; 0: on it)
-  double edge_m = -1;        // standing on a top: centre to the top's nearest edge
-  double pose_clear_m = -1;  // graspable: clearance of the grasp pose's body box from furniture (truth)
-  int processed = 0;         // passes through CLASSIFY
+  double furniture_m = -1;  // centre to the nearest side of any furniture (-1: no furniture; 0: on it)
+  double edge_m = -1;       // standing on a top: centre to the top's nearest edge
+  double pose_clear_m =
+      -1;  // graspable: clearance of the grasp pose's body box from furniture and the other objects (truth)
+  int processed = 0;  // passes through CLASSIFY
   std::string decision = "none";
   bool attempted = false, grasped = false;
   std::string reason;  // why not grasped (the mission's words), or "not processed"

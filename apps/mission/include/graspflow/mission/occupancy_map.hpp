@@ -13,7 +13,9 @@
 //   - free in the octree: not blocked;
 //   - unknown, at or above `unknown_below_z_m` (the scan layer): not blocked;
 //   - unknown, below it: blocked, unless its column (x, y) was seen lower down (a ray crossed or ended in
-//     a voxel of the column below it) and nothing occupied was seen above it in the column. This is the
+//     a voxel of the column below it; the end points of every `column_step`-th pixel count too, and
+//     those above the floor count as occupied for the rule) and nothing occupied was seen above it in
+//     the column. This is the
 //     one assumption about rooms: obstacles stand on the floor (boxes, shelves, tables seen from above), so
 //     a ray that crossed a column low down proves the column open above; what lies under a surface (a
 //     shelf's inside, the shadow under a top) and every column never seen stays blocked.
@@ -38,7 +40,8 @@ namespace gf::mission {
 struct OccupancyMapConfig {
   double resolution_m = 0.05;      // voxel edge
   double max_range_m = 3.5;        // depth beyond this clears the ray up to here, no hit
-  int pixel_step = 16;             // downsampling of the depth image (each axis)
+  int pixel_step = 16;             // downsampling of the depth image (each axis) for the octree's rays
+  int column_step = 2;             // downsampling for the column rule's end points (cheap: no ray cast)
   double floor_z_m = 0.05;         // occupied voxels centred below this are the floor, not obstacles
   double unknown_below_z_m = 1.0;  // unknown space below this counts as blocked (see the column rule)
   Eigen::Vector3d bounds_min{-4, -4, -0.2};  // the dense classification grid (world frame)
@@ -85,6 +88,9 @@ class OccupancyMap {
   Cell cell(const Eigen::Vector3d& p) const;
   // The planning classification (see the header comment).
   bool blocked(const Eigen::Vector3d& p) const;
+  // Why the voxel containing p is blocked, in words ("seen occupied", "unknown, its column never seen",
+  // "unknown, under something seen at z 0.62"); for refusal reasons.
+  std::string why_blocked(const Eigen::Vector3d& p) const;
   // Does any blocked voxel overlap the box? Voxels whose centre lies inside `excuse` are ignored. On a
   // hit, `where` receives the centre of the first blocked voxel found.
   bool box_blocked(const OrientedBox& box, Eigen::Vector3d* where = nullptr,

@@ -50,13 +50,13 @@ struct PlannerConfig {
 
 // What a mission's map and planner are built with (MissionConfig::flight).
 struct FlightConfig {
-  // Fly through the map-checked planner (below). Off by default for now: on generated rooms the map still
-  // blocks poses that are free (the campaign grasps 0/114 with it on), see README "The map and the planner".
-  bool use_map = false;
+  // Fly through the map-checked planner (below): the default. The mission then surveys the room into the
+  // map before it approaches anything, and searches free view poses (higher, beside, other yaws).
+  bool use_map = true;  // false: every flight flown as asked, unchecked, no map (--no-map)
   double map_resolution_m = 0.05;
   double map_max_range_m = 3.5;
-  int map_pixel_step = 16;    // depth image downsampling per axis for the map
-  double clearance_m = -1;    // < 0: Planner::clearance_for(the drone model)
+  int map_pixel_step = 16;     // depth image downsampling per axis for the map
+  double clearance_m = -1;     // < 0: Planner::clearance_for(the drone model)
   int plan_iterations = 3000;  // RRT-Connect iterations per blocked leg
 };
 

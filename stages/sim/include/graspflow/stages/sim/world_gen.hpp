@@ -78,4 +78,8 @@ double distance_to_furniture(const World& w, const Eigen::Vector3d& p);
 double yawed_box_distance(const Eigen::Vector3d& ca, const Eigen::Vector3d& ha, double yaw_a_deg,
                           const Eigen::Vector3d& cb, const Eigen::Vector3d& hb, double yaw_b_deg);
 
+// The yawed box that bounds an object (its centre is the object's position): half extents, and its yaw in
+// `yaw_deg`.
+Eigen::Vector3d object_half_extents(const Object& o, double* yaw_deg);
+
 }  // namespace gf::sim
