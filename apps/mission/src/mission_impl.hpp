@@ -128,6 +128,7 @@ struct Mission::Impl {
   PlaneEdge edge;
   Grasp plan;
   double side_yaw = 0;
+  double side_closer = 0;  // the side poses this much nearer the object than the edge's approach pose
   bool cur_open = false;
   int cur_track = -1;
   bool edge_refined = false;
@@ -171,8 +172,10 @@ struct Mission::Impl {
   // nullopt and `why` (the reason the asked-for pose is unsafe) when none is free.
   std::optional<BodyPose> safe_view(const Eigen::Vector3d& p, double height, const std::vector<double>& yaws,
                                     std::string* why, double max_offset_m = 0.10,
-                                    double* chosen_height = nullptr) const;
-  // Fly to a safe view (safe_view, then fly_safe); on success `height` is the view's height above `p`.
+                                    double* chosen_height = nullptr,
+                                    const std::vector<BodyPose>* skip = nullptr) const;
+  // Fly to a safe view (safe_view, then fly_safe; a refused flight tries the next free view, three in all);
+  // on success `height` is the view's height above `p`.
   FlightResult fly_view(const Eigen::Vector3d& p, double& height, const std::vector<double>& yaws);
   Step scan_next();
   Step detect();

@@ -22,6 +22,7 @@ void Mission::Impl::open_object(int track) {
   target = memory.track(track).p;
   view_height = cfg.approach_height_m;
   edge = PlaneEdge{};
+  side_closer = 0;
   edge_refined = false;
   axis_from_above.reset();
   plan = gf::Grasp{};
@@ -107,7 +108,8 @@ int Mission::Impl::survey() {
 
 std::optional<BodyPose> Mission::Impl::safe_view(const Eigen::Vector3d& p, double height,
                                                  const std::vector<double>& yaws, std::string* why,
-                                                 double max_offset_m, double* chosen) const {
+                                                 double max_offset_m, double* chosen,
+                                                 const std::vector<BodyPose>* skip) const {
   const double top = std::max(height, cruise_cam_z - p.z());
   std::vector<Eigen::Vector2d> offsets{Eigen::Vector2d::Zero()};
   for (double r = 0.05; r <= max_offset_m + 1e-9; r += 0.05)
@@ -117,6 +119,10 @@ std::optional<BodyPose> Mission::Impl::safe_view(const Eigen::Vector3d& p, doubl
     for (const auto& o : offsets)
       for (double yaw : yaws) {
         BodyPose b = flight.body_for_camera(p + Eigen::Vector3d(o.x(), o.y(), h), yaw, 0);
+        if (skip && std::any_of(skip->begin(), skip->end(), [&](const BodyPose& s) {
+              return (s.p - b.p).norm() < 1e-6 && std::abs(s.yaw - b.yaw) < 1e-6;
+            }))
+          continue;
         std::string u = flight.unsafe(b);
         if (u.empty()) {
           if (chosen) *chosen = h;
@@ -146,9 +152,20 @@ FlightResult Mission::Impl::fly_view(const Eigen::Vector3d& p, double& height,
     }
   }
   if (!b) return {false, "no free view pose up to the scan altitude; asked-for pose: " + why};
-  if (auto f = flight.fly_safe(*b); !f) return f;
-  height = h;
-  return {};
+  std::vector<BodyPose> refused;
+  FlightResult first;
+  for (int attempt = 0; attempt < 3 && b; ++attempt) {
+    FlightResult f = flight.fly_safe(*b);
+    if (f) {
+      height = h;
+      return f;
+    }
+    if (attempt == 0) first = f;
+    refused.push_back(*b);
+    std::string ignored;
+    b = safe_view(p, height, yaws, &ignored, 0.10, &h, &refused);
+  }
+  return first;
 }
 
 Mission::Impl::Step Mission::Impl::scan_next() {

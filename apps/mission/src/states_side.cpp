@@ -95,9 +95,13 @@ Mission::Impl::Step Mission::Impl::side_edge() {
                              cfg.d_max_m, vec3(e->approach.translation()).c_str(), e->approach_yaw_deg)};
 }
 
-// The side-approach body pose: camera at object height, `extra` metres higher.
+// The side-approach body pose: camera at object height, `extra` metres higher, `side_closer` metres nearer
+// the object than the approach pose the edge gave.
 BodyPose Mission::Impl::side_pose(double roll, double extra) const {
   Eigen::Vector3d cam = edge.approach.translation();
+  Eigen::Vector3d to = target - cam;
+  to.z() = 0;
+  if (side_closer > 0 && to.norm() > side_closer) cam += side_closer * to.normalized();
   // Camera at the object's mid-height: halfway between the support and the top seen from above.
   cam.z() = 0.5 * (edge.support_height_m + target.z()) + extra;
   BodyPose b = flight.body_for_camera(cam, side_yaw, roll);
@@ -139,10 +143,24 @@ Mission::Impl::Step Mission::Impl::side_face() {
     return refuse("no safe yaw to face the object: " + f.reason);
   return {Outcome::Next, fmt("facing the object, yaw %.1f deg", side_yaw / kDeg)};
 }
+// Down to object height at the approach distance; where that is blocked (a second shelf behind the drone,
+// a table beside it), nearer the object in 0.1 m steps, as long as the forward view still holds it
+// (cfg.side_closer_max_m).
 Mission::Impl::Step Mission::Impl::side_descend() {
-  if (auto f = flight.fly_to(side_pose(kPi / 2, 0)); !f)
-    return refuse("no safe descent to the object: " + f.reason);
-  return {Outcome::Next, "descended to object height"};
+  std::string first;
+  for (double closer = 0; closer <= cfg.side_closer_max_m + 1e-9; closer += 0.1) {
+    side_closer = closer;
+    if (cfg.flight.use_map && closer > 0 && !flight.unsafe(side_pose(kPi / 2, 0)).empty()) continue;
+    auto f = flight.fly_to(side_pose(kPi / 2, 0));
+    if (f)
+      return {Outcome::Next, closer > 0 ? fmt("descended to object height, %.1f m nearer than the approach "
+                                              "pose (there: %s)",
+                                              closer, first.c_str())
+                                        : std::string("descended to object height")};
+    if (first.empty()) first = f.reason;
+  }
+  side_closer = 0;
+  return refuse("no safe descent to the object: " + first);
 }
 
 Mission::Impl::Step Mission::Impl::side_plan() {
@@ -191,10 +209,10 @@ Mission::Impl::Step Mission::Impl::side_plan() {
     if (cur.retries >= cfg.max_retries)
       return refuse("no side grasp from the forward view: " + f.refusal +
                     fmt(" (after %d retries)", cur.retries));
-    ++cur.retries;
     if (auto fl = flight.fly_to(side_pose(kPi / 2, 0)); !fl)
       return refuse("no side grasp from the forward view: " + f.refusal +
                     "; no safe pose to re-aim: " + fl.reason);
+    ++cur.retries;  // only once the retry is flown: a refusal counts no retry (the table's argument)
     return {Outcome::Retry, "retry " + std::to_string(cur.retries) + "/" + std::to_string(cfg.max_retries) +
                                 ": " + f.refusal + "; re-aimed at the centroid"};
   }
