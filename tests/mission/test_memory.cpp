@@ -128,6 +128,24 @@ TEST(ObjectMemory, TwoObjectsAThirdOfAMetreApartAreTwoTracks) {
   }
 }
 
+// Two blobs in one image are two objects even when both fall in one track's gate (a red can 0.19 m from
+// a refused red ball, seen as blob centres with the object's half extent as their bound): the view is
+// associated one to one, the nearer detection keeps the track and the other opens its own.
+TEST(ObjectMemory, TwoBlobsOfOneImageNeverJoinOneTrack) {
+  ObjectMemory mem;
+  const int ball = mem.add({{1.0, 2.30, 0.6}, 0.015, 0.10});
+  mem.close(ball, TrackStatus::Refused, "a ball");
+  const std::vector<Detection> view{{{0.99, 2.48, 0.7}, 0.015, 0.10}, {{0.99, 2.29, 0.6}, 0.015, 0.10}};
+  ASSERT_EQ(mem.associate(view[0]), ball);  // alone, the can's blob falls in the ball's gate
+  const std::vector<int> ks = mem.associate_view(view);
+  EXPECT_EQ(ks[1], ball);  // the ball's own blob keeps its track
+  EXPECT_EQ(ks[0], -1);    // the can is a new object
+  // Order does not matter: the pairs go by distance.
+  const std::vector<int> rev = mem.associate_view({view[1], view[0]});
+  EXPECT_EQ(rev[0], ball);
+  EXPECT_EQ(rev[1], -1);
+}
+
 TEST(ObjectMemory, GateHoldsThePoseErrorAndAClosedTrackStaysClosed) {
   DroneModel noisy;
   noisy.odometry = Odometry::Noisy;

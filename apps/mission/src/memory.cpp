@@ -1,5 +1,6 @@
 #include "graspflow/mission/memory.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -48,12 +49,41 @@ int ObjectMemory::associate(const Detection& d) const {
   return best;
 }
 
+std::vector<int> ObjectMemory::associate_view(const std::vector<Detection>& ds) const {
+  struct Pair {
+    double score;
+    int det, track;
+  };
+  std::vector<Pair> pairs;
+  for (std::size_t i = 0; i < ds.size(); ++i)
+    for (const Track& t : tracks_) {
+      if (gate_margin(t, ds[i]) < 0) continue;
+      const double width = kGate * std::sqrt(t.var + ds[i].sigma_m * ds[i].sigma_m) + t.bias_m + ds[i].bias_m;
+      pairs.push_back({(t.p - ds[i].p).head<2>().norm() / width, int(i), t.id});
+    }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
+    return a.score != b.score ? a.score < b.score : a.det != b.det ? a.det < b.det : a.track < b.track;
+  });
+  std::vector<int> out(ds.size(), -1);
+  std::vector<char> taken(tracks_.size(), 0);
+  for (const Pair& p : pairs) {
+    if (out[std::size_t(p.det)] >= 0 || taken[std::size_t(p.track)]) continue;
+    out[std::size_t(p.det)] = p.track;
+    taken[std::size_t(p.track)] = 1;
+  }
+  return out;
+}
+
 int ObjectMemory::observe(const Detection& d) {
   int k = associate(d);
   if (k >= 0) {
     fuse(k, d);
     return k;
   }
+  return add(d);
+}
+
+int ObjectMemory::add(const Detection& d) {
   Track t;
   t.id = int(tracks_.size());
   t.p = d.p;

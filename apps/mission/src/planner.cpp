@@ -188,9 +188,13 @@ std::vector<BodyPose> Planner::search(const BodyPose& a, const BodyPose& b, cons
   // (the compound distance is position + corner * yaw): the straight line between two states of the path
   // is then free at the clearance, which is what the final trajectory check asks.
   const double r = map_.resolution();
-  ss.setStateValidityChecker([&](const ob::State* s) {
-    return !map_.box_blocked(body_box(to_pose(s), cfg_.clearance_m + r / 2), nullptr, &excuse);
-  });
+  // A goal that is free at the clearance but not at the grown margin (a pose close to a shelf) would leave
+  // RRT-Connect's goal tree empty until its budget runs out: then the states are checked at the clearance
+  // itself (the smoothed trajectory is checked at the clearance again in any case).
+  const double grown = cfg_.clearance_m + r / 2;
+  const double margin = map_.box_blocked(body_box(b, grown), nullptr, &excuse) ? cfg_.clearance_m : grown;
+  ss.setStateValidityChecker(
+      [&](const ob::State* s) { return !map_.box_blocked(body_box(to_pose(s), margin), nullptr, &excuse); });
   ss.getSpaceInformation()->setStateValidityCheckingResolution(r / space->getMaximumExtent());
   ob::ScopedState<> start(space), goal(space);
   auto set = [](ob::ScopedState<>& st, const BodyPose& p) {

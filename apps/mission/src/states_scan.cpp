@@ -191,18 +191,23 @@ Mission::Impl::Step Mission::Impl::detect() {
   std::vector<int> fresh;
   int seen = 0, known = 0;
   if (blobs && pts) {
+    std::vector<Detection> ds;
     for (std::size_t i = 0; i < pts->xyz.size(); ++i) {
       if (!pts->valid.empty() && !pts->valid[i]) continue;
-      ++seen;
       const bool whole =
           i < blobs->items.size() && !blobs->items[i].touches_border && blobs->items[i].parts == 1;
-      Detection d = detection(pts->xyz[i], v, whole ? cfg.object_radius_m : cfg.object_half_extent_m);
-      int k = memory.associate(d);
+      ds.push_back(detection(pts->xyz[i], v, whole ? cfg.object_radius_m : cfg.object_half_extent_m));
+    }
+    seen = int(ds.size());
+    // One to one within the image: a red can beside a refused red ball is not the ball seen again.
+    const std::vector<int> ks = memory.associate_view(ds);
+    for (std::size_t i = 0; i < ds.size(); ++i) {
+      int k = ks[i];
       if (k >= 0 && memory.track(k).closed()) {
         ++known;
         continue;
       }
-      k = k >= 0 ? (memory.fuse(k, d), k) : memory.observe(d);
+      k = k >= 0 ? (memory.fuse(k, ds[i]), k) : memory.add(ds[i]);
       if (std::find(fresh.begin(), fresh.end(), k) == fresh.end()) fresh.push_back(k);
     }
   }

@@ -9,8 +9,9 @@
 //   |d - t|_xy <= chi2_2(99.7 %)^1/2 * sqrt(var_t + sigma_d^2) + bias_t + bias_d
 // and is fused into it by the inverse-variance mean (the bias of a fused track is the same weighted mean of
 // its detections' biases, so a track of fitted axes gates tighter than one of blob centres). A detection
-// that no track holds opens a new one. A track is closed once, as grasped or refused (with the reason),
-// and a closed track is never opened again: a detection it holds is known.
+// that no track holds opens a new one; the detections of one image are associated one to one. A track is
+// closed once, as grasped or refused (with the reason), and a closed track is never opened again: a detection
+// it holds is known.
 #pragma once
 
 #include <Eigen/Core>
@@ -56,8 +57,13 @@ class ObjectMemory {
   int associate(const Detection& d) const;
   // Whether `d` is held by a track and by how much (the gate's margin, m; < 0: outside).
   double gate_margin(const Track& t, const Detection& d) const;
+  // The detections of one image, associated one to one: two blobs seen at once are two objects, so a track
+  // takes at most one of them (pairs by increasing normalized distance); -1 where no free track holds one.
+  std::vector<int> associate_view(const std::vector<Detection>& ds) const;
   // Fuse `d` into the track that holds it, or open a new track; returns the track id.
   int observe(const Detection& d);
+  // Open a new track for `d` (associate_view found none for it); returns the track id.
+  int add(const Detection& d);
   // Fuse `d` into track `id` (the caller gated it).
   void fuse(int id, const Detection& d);
   void open(int id);
