@@ -142,7 +142,8 @@ Registrar reg(
           "false_grasps\n"
           "(grasp attempts on anything else), refused_graspable / missed_graspable with the reasons "
           "tallied,\n"
-          "clear_graspable (truth grasp pose clear of furniture by 0.10 m) and grasped_clear, collisions,\n"
+          "clear_graspable (truth grasp pose clear of furniture and other objects by 0.10 m) and\n"
+          "grasped_clear, collisions,\n"
           "revisits, unfinished (guard hit, exception or broken world file: a row with its error),\n"
           "flight_time_s {mean, max}; wall time apart, in timing.json. eval.json is the same for any "
           "--jobs.");

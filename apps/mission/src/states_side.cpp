@@ -43,7 +43,17 @@ Mission::Impl::Step Mission::Impl::side_edge() {
   const auto* e = output<PlaneEdge>(v.out, "plane_edge");
   const auto* g = output<gf::Grasp>(v.out, "grasp");
   const auto* cen = output<WorldPoint>(v.out, "centroid");
-  if (cen && cen->valid) target = cen->p;
+  if (cen && cen->valid) {
+    // The blob nearest the image centre may be a neighbour once the view moved outwards: the object in
+    // view must still be the one being processed (inside its track's gate).
+    const Detection det = detection(cen->p, v, cfg.object_radius_m);
+    if (memory.gate_margin(memory.track(cur_track), det) < 0)
+      return refuse(
+          fmt("the object in view at %s is not track %d (%.2f m from its %s): another object beside it",
+              vec3(cen->p).c_str(), cur_track, (cen->p - memory.track(cur_track).p).head<2>().norm(),
+              vec3(memory.track(cur_track).p).c_str()));
+    target = cen->p;
+  }
   overlay(v, "side_edge",
           e && e->valid ? fmt("edge %.3f m, %s", e->distance_m, e->feasible ? "feasible" : "too far")
                         : "edge: " + (e ? e->reason : std::string("none")));
