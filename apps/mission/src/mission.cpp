@@ -71,7 +71,9 @@ Mission::Impl::Impl(const sim::World& w, MissionConfig c, Perception& p)
   sc.area = w.drone.scan_area;
   sc.altitude_m = cruise_cam_z;
   sc.overlap = cfg.scan_overlap;
-  for (const auto& s : w.shelves) sc.coverage_height_m = std::max(sc.coverage_height_m, sim::shelf_top_z(s));
+  // The plane the footprints must cover: the operator flies the scan at least `scan_clearance_m` above
+  // every support (the world's shelves are the drone's collision boxes for scoring, never read here).
+  sc.coverage_height_m = std::max(0.0, cruise_cam_z - cfg.scan_clearance_m);
   sc.width_px = w.camera.width;
   sc.height_px = w.camera.height;
   sc.fx = w.camera.fx;

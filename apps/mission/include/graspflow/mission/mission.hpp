@@ -86,6 +86,10 @@ struct MissionConfig {
   int plan_frames = 3;            // views averaged by TOP_PLAN / SIDE_PLAN (hovering between them)
   double plan_frame_gap_s = 0.2;  // hover between those views
   double scan_overlap = 0.3;
+  double scan_clearance_m = 0.8;       // the scan altitude is at least this far above every support: the
+                                       // lawn-mower's footprints cover the plane this far below it (with the
+                                       // overlap of 0.3, surfaces up to 0.56 m below the altitude are covered
+                                       // without gaps). Never from the world's shelves (scoring only).
   double object_radius_m = 0.05;       // a blob centre on the object lies within this of its axis
   double object_half_extent_m = 0.15;  // ... a blob cut by the image border or merged from parts: within this
   int max_objects_per_window = 8;      // objects one scan window may open
