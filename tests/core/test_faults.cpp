@@ -181,6 +181,23 @@ bool eventually(F cond) {
   return true;
 }
 
+// Is signal `sig` still pending for process `pid` (not yet delivered to its handler)? From the SigPnd and
+// ShdPnd masks of /proc/PID/status. A test that releases a stalled source right after kill() must wait for
+// the delivery first: on a loaded machine the source could otherwise finish the run before the handler
+// has set the stop flag.
+bool signal_pending(pid_t pid, int sig) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("SigPnd:", 0) == 0 || line.rfind("ShdPnd:", 0) == 0)
+      if ((std::stoull(line.substr(7), nullptr, 16) >> (sig - 1)) & 1ull) return true;
+  return false;
+}
+void signal_and_wait_delivery(pid_t pid, int sig) {
+  kill(pid, sig);
+  eventually([&] { return !signal_pending(pid, sig); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // the handler's store, after the dequeue
+}
+
 // Exit status, or -1 (and the process killed) when it does not end.
 int wait_exit(pid_t pid) {
   int status = 0;
@@ -260,7 +277,7 @@ TEST_F(Cli, SigintAndSigtermMidRunExit130And143WithCompleteOutputs) {
     const fs::path out = dir / ("out" + std::to_string(sig));
     Proc p = spawn(stall_graph() + " --out " + out.string(), dir);
     ASSERT_TRUE(eventually([&] { return stalled(); }));
-    kill(p.pid, sig);
+    signal_and_wait_delivery(p.pid, sig);
     release();  // the source goes on, sees the stop at its next frame
     EXPECT_EQ(wait_exit(p.pid), 128 + sig) << slurp(p.err);
     const std::size_t n = check_outputs(out);
@@ -276,7 +293,7 @@ TEST_F(Cli, SigintAndSigtermMidRunExit130And143WithCompleteOutputs) {
   fs::remove(dir / "release.waiting");
   Proc p = spawn(stall_graph(1), dir);
   ASSERT_TRUE(eventually([&] { return stalled(); }));
-  kill(p.pid, SIGTERM);
+  signal_and_wait_delivery(p.pid, SIGTERM);
   release();
   EXPECT_EQ(wait_exit(p.pid), 143) << slurp(p.err);
   std::istringstream in(slurp(p.out));
