@@ -182,6 +182,33 @@ TEST(OccupancyMap, BoxCheckAgainstAShelf) {
   EXPECT_FALSE(map.box_blocked(b, nullptr, &excuse));
 }
 
+// A surface counts where it was seen, not at the face of the voxel it fell in: a shelf face 2 cm inside
+// a voxel ([0.70, 0.75) in x) is 2 cm from a box ending at the voxel's face, and a box ending 1 cm before
+// the surface is free, 1 cm into it blocked; the same at 30 deg of yaw. With whole voxels the 1 cm gap
+// would be blocked (and its clearance 0), and any box within a voxel of a surface refused.
+TEST(OccupancyMap, ASurfaceCountsWhereItWasSeenNotAtItsVoxel) {
+  gf::sim::World w;
+  w.shelves.push_back(shelf({1.02, 0, 0.4}, {0.6, 1.0, 0.8}));  // face at x = 0.72
+  OccupancyMap map(room_config());
+  scan_world(w, map, -0.4, 2.4, -1.2, 1.2, 1.6, 0.4);
+  const Eigen::Vector3d h(0.35, 0.2, 0.08);
+  OrientedBox b{{0.72 - 0.35 - 0.02, 0, 0.5}, Eigen::Matrix3d::Identity(), h};
+  EXPECT_FALSE(map.box_blocked(b));
+  EXPECT_NEAR(map.box_clearance(b, 0.3), 0.02, 0.008);
+  b.c.x() = 0.72 - 0.35 - 0.01;
+  EXPECT_FALSE(map.box_blocked(b));
+  b.c.x() = 0.72 - 0.35 + 0.01;
+  EXPECT_TRUE(map.box_blocked(b));
+  EXPECT_DOUBLE_EQ(map.box_clearance(b, 0.3), 0.0);
+  // Yawed 30 deg: the box's nearest corner reaches x = c + 0.35 cos 30 + 0.2 sin 30.
+  b.R = Eigen::AngleAxisd(30 * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const double reach = 0.35 * std::cos(30 * kDeg) + 0.2 * std::sin(30 * kDeg);
+  b.c.x() = 0.72 - reach - 0.012;
+  EXPECT_FALSE(map.box_blocked(b));
+  b.c.x() = 0.72 - reach + 0.012;
+  EXPECT_TRUE(map.box_blocked(b));
+}
+
 TEST(OccupancyMap, BadFrameIsAClearError) {
   OccupancyMap map(room_config());
   try {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <stdexcept>
 
 namespace gf::mission {
@@ -31,6 +32,11 @@ OccupancyMap::OccupancyMap(const OccupancyMapConfig& cfg) : cfg_(cfg) {
   grid_.assign(std::size_t(nx_) * ny_ * nz_, uint8_t(Cell::Unknown));
   column_top_.assign(std::size_t(nx_) * ny_, int16_t(-1));
   column_low_.assign(std::size_t(nx_) * ny_, int16_t(nz_));
+  column_ext_.resize(std::size_t(nx_) * ny_ * 4);
+  for (std::size_t i = 0; i < column_ext_.size(); i += 2) {
+    column_ext_[i] = std::numeric_limits<float>::infinity();
+    column_ext_[i + 1] = -std::numeric_limits<float>::infinity();
+  }
   set_unknown_below_z(cfg_.unknown_below_z_m);
 }
 
@@ -73,6 +79,31 @@ bool OccupancyMap::blocked_idx(int ix, int iy, int iz) const {
   return !(column_low_[col] < iz && iz > column_top_[col]);
 }
 
+void OccupancyMap::note_hit(std::size_t col, const Eigen::Vector3d& p) {
+  float* e = &column_ext_[col * 4];
+  e[0] = std::min(e[0], float(p.x()));
+  e[1] = std::max(e[1], float(p.x()));
+  e[2] = std::min(e[2], float(p.y()));
+  e[3] = std::max(e[3], float(p.y()));
+}
+
+void OccupancyMap::blocked_extent(int ix, int iy, int iz, Eigen::Vector3d& centre,
+                                  Eigen::Vector3d& half) const {
+  const double r = cfg_.resolution_m;
+  centre = cfg_.bounds_min + r * Eigen::Vector3d(ix + 0.5, iy + 0.5, iz + 0.5);
+  half = Eigen::Vector3d::Constant(r / 2);
+  if (ix < 0 || iy < 0 || iz < 0 || ix >= nx_ || iy >= ny_ || iz >= nz_) return;
+  const std::size_t col = std::size_t(iy) * nx_ + ix;
+  const float* e = &column_ext_[col * 4];
+  // Only below (or at) the highest surface of the column: what is blocked there is that surface or
+  // what stands under it; a voxel above it is blocked for another reason (never seen).
+  if (!(e[0] <= e[1]) || iz > column_top_[col]) return;
+  centre.x() = 0.5 * (double(e[0]) + e[1]);
+  centre.y() = 0.5 * (double(e[2]) + e[3]);
+  half.x() = 0.5 * (double(e[1]) - e[0]);
+  half.y() = 0.5 * (double(e[3]) - e[2]);
+}
+
 int OccupancyMap::insert_depth(const cv::Mat& depth, const PinholeIntrinsics& k,
                                const Eigen::Isometry3d& T_world_camera) {
   if (depth.empty() || depth.type() != CV_32FC1)
@@ -92,6 +123,10 @@ int OccupancyMap::insert_depth(const cv::Mat& depth, const PinholeIntrinsics& k,
       Eigen::Vector3d pc((u - k.cx) / k.fx * z, (v - k.cy) / k.fy * z, z);
       Eigen::Vector3d pw = o + R * pc;
       cloud.push_back(float(pw.x()), float(pw.y()), float(pw.z()));
+      int ix, iy, iz;
+      if (pc.squaredNorm() <= cfg_.max_range_m * cfg_.max_range_m && grid_key(pw, ix, iy, iz) &&
+          iz >= floor_iz_)
+        note_hit(std::size_t(iy) * nx_ + ix, pw);
     }
   }
   // The column rule's evidence from every `column_step`-th pixel: the ray ends in its column at the
@@ -108,10 +143,14 @@ int OccupancyMap::insert_depth(const cv::Mat& depth, const PinholeIntrinsics& k,
       const Eigen::Vector3d pc((u - k.cx) / k.fx * z, (v - k.cy) / k.fy * z, z);
       if (pc.squaredNorm() > max_r2) continue;
       int ix, iy, iz;
-      if (!grid_key(o + R * pc, ix, iy, iz)) continue;
+      const Eigen::Vector3d pw = o + R * pc;
+      if (!grid_key(pw, ix, iy, iz)) continue;
       const std::size_t col = std::size_t(iy) * nx_ + ix;
       column_low_[col] = int16_t(std::min(int(column_low_[col]), iz));
-      if (iz >= floor_iz_) column_top_[col] = int16_t(std::max(int(column_top_[col]), iz));
+      if (iz >= floor_iz_) {
+        column_top_[col] = int16_t(std::max(int(column_top_[col]), iz));
+        note_hit(col, pw);
+      }
     }
   }
   octomap::KeySet free_cells, occupied_cells;
@@ -223,6 +262,12 @@ bool OccupancyMap::box_blocked(const OrientedBox& box, Eigen::Vector3d* where,
         if (std::abs(l.x()) > lim.x() || std::abs(l.y()) > lim.y() || std::abs(l.z()) > lim.z()) continue;
         if (!blocked_idx(ix, iy, iz)) continue;
         if (excuse && excuse->contains(q)) continue;
+        // The blocked part of the voxel against the box: separated along a box axis or a world axis?
+        Eigen::Vector3d a, e;
+        blocked_extent(ix, iy, iz, a, e);
+        const Eigen::Vector3d d = a - c;
+        if (((Rt * d).cwiseAbs() - h - Rt.cwiseAbs() * e).maxCoeff() > 0) continue;
+        if ((d.cwiseAbs() - e - R.cwiseAbs() * h).maxCoeff() > 0) continue;
         if (where) *where = q;
         return true;
       }
@@ -247,8 +292,11 @@ double OccupancyMap::box_clearance(const OrientedBox& box, double search_m) cons
       for (int ix = x0; ix <= x1; ++ix) {
         const Eigen::Vector3d q = o + r * Eigen::Vector3d(ix, iy, iz);
         const Eigen::Vector3d e = ((Rt * (q - c)).cwiseAbs() - lim).cwiseMax(0.0);
-        const double d = e.norm();
-        if (d >= best || !blocked_idx(ix, iy, iz)) continue;
+        if (e.norm() >= best || !blocked_idx(ix, iy, iz)) continue;
+        Eigen::Vector3d a, ha;
+        blocked_extent(ix, iy, iz, a, ha);
+        const double d = ((Rt * (a - c)).cwiseAbs() - h - Rt.cwiseAbs() * ha).cwiseMax(0.0).norm();
+        if (d >= best) continue;
         best = d;
         if (best <= 0) return 0;
       }

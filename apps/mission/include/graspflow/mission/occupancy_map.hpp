@@ -20,6 +20,11 @@
 //     a ray that crossed a column low down proves the column open above; what lies under a surface (a
 //     shelf's inside, the shadow under a top) and every column never seen stays blocked.
 //   - outside `bounds`: blocked below `unknown_below_z_m`, free above.
+// Where a blocked voxel lies: each column (x, y) keeps the horizontal extent of the surface points that
+// ended in it above the floor (every `column_step`-th pixel and every ray). A blocked voxel of a column
+// with such points, seen occupied or unknown under them, occupies only that extent in x and y (its whole
+// height in z); any other blocked voxel occupies its whole cube. Without this a surface would count up to
+// a voxel (5 cm) nearer the body than it is, on top of the clearance.
 // A down-looking camera never sees the space beside itself (its view cone is narrower than the body near
 // the camera); the column rule is what lets the drone descend into space it has seen from above.
 //
@@ -118,6 +123,11 @@ class OccupancyMap {
   std::vector<uint8_t> grid_;        // Cell per voxel of the bounds
   std::vector<int16_t> column_top_;  // per (ix, iy): highest occupied iz; -1 = none
   std::vector<int16_t> column_low_;  // per (ix, iy): lowest iz seen (free or occupied); nz_ = none
+  // per (ix, iy): x min, x max, y min, y max of the surface points above the floor (min > max: none)
+  std::vector<float> column_ext_;
+  void note_hit(std::size_t col, const Eigen::Vector3d& p);
+  // The part of voxel (ix, iy, iz) that is blocked: centre and half extents (world axes).
+  void blocked_extent(int ix, int iy, int iz, Eigen::Vector3d& centre, Eigen::Vector3d& half) const;
   int floor_iz_ = 0, unknown_iz_ = 0;
   std::size_t rays_ = 0, frames_ = 0;
 };
