@@ -160,6 +160,49 @@ TEST(CylinderShapes, RandomPoseSpheresAreNotCylinders) {
   EXPECT_EQ(sphere, n);
 }
 
+// The red half of a soup can's label: a band of the lateral surface (radius 25-45 mm, 0.8-1.2 x the radius
+// tall) under a lid and over the rest of the can, only the band in the mask, seen from random views
+// 35-80 deg off the axis. A sphere of about the radius explains such a band as well as the cylinder does,
+// but its normals do not tilt along the axis as a sphere's do: every band is a cylinder, radius within
+// 3 mm. (Without the tilt rule 6 of these 30 are refused as spheres, and so is the real soup can of
+// tests/data/uois_image_0000.)
+TEST(CylinderShapes, ABandOfACanIsNotASphere) {
+  std::mt19937 rng(25);
+  std::uniform_real_distribution<double> rad(0.025, 0.045), rel(0.8, 1.2), dist(0.5, 0.9);
+  const int n = 30;
+  int found = 0, as_sphere = 0;
+  double r_max = 0;
+  for (int i = 0; i < n; ++i) {
+    synth::Scene s;
+    s.floor = false;
+    const double r = rad(rng), band = r * rel(rng), lid = 0.004, rest = 1.5 * r;
+    const Eigen::Vector3d axis = random_unit(rng), c(0.1, -0.1, 0.3);
+    s.cylinders.push_back({c, axis, r, band});
+    s.cylinders.push_back({c + axis * (band + lid) / 2, axis, r, lid});
+    s.cylinders.push_back({c - axis * (band + rest) / 2, axis, r, rest});
+    Eigen::Isometry3d T;
+    double off = 0;
+    do {
+      T = random_view(rng, c, dist(rng));
+      off = synth::axis_angle_deg(-T.linear().col(2), axis);  // 0: looking down onto the lid
+    } while (off < 35 || off > 80);
+    const Cylinder f = fit_shape(s, 10, T, 500 + unsigned(i), nullptr);
+    as_sphere += f.reason.find("sphere") != std::string::npos;
+    if (!f.valid) {
+      std::printf("  band %d (r %.1f mm, %.0f mm tall, %.0f deg off the axis) refused: %s\n", i, r * 1e3,
+                  band * 1e3, off, f.reason.c_str());
+      continue;
+    }
+    ++found;
+    r_max = std::max(r_max, std::abs(f.radius_m - r));
+  }
+  std::printf("label bands: %d/%d found, %d refused as spheres, radius error max %.2f mm\n", found, n,
+              as_sphere, r_max * 1e3);
+  EXPECT_EQ(as_sphere, 0);
+  EXPECT_EQ(found, n);
+  EXPECT_LE(r_max, 0.003);
+}
+
 // A can (r 33 mm, 10 cm) with rolled rims (r 34.5 mm, 4 mm tall) at both ends, lying or standing on the
 // floor, its lids in view, and a mask 3 px wider than the can (colour bleeding onto the support): seen
 // from 20 random oblique views, the radius stays within 3 mm and the axis within 3 deg.

@@ -365,33 +365,46 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
   const double arc_deg = 10.0 * covered;
   // The lids: points at either end of the inlier extent, inside the radius, normals along the axis. They
   // belong to the cylinder (a short can seen obliquely is half lid), so they count in the share.
+  const double lid_tol = 2 * cfg.distance_threshold_m, r_out = best.r + cfg.distance_threshold_m;
+  auto on_lid = [&](std::size_t k) {
+    if (inliers.empty() || std::abs(N[k].dot(a)) < tester.cos_angle) return false;
+    const Eigen::Vector3d q = P[k] - best.c;
+    const double t = q.dot(a);
+    return (std::abs(t - tmin) <= lid_tol || std::abs(t - tmax) <= lid_tol) && (q - t * a).norm() <= r_out;
+  };
   int lid = 0;
-  if (!inliers.empty()) {
-    const double lid_tol = 2 * cfg.distance_threshold_m, r_out = best.r + cfg.distance_threshold_m;
-    for (std::size_t k = 0; k < P.size(); ++k) {
-      if (std::abs(N[k].dot(a)) < tester.cos_angle) continue;
-      const Eigen::Vector3d q = P[k] - best.c;
-      const double t = q.dot(a);
-      if ((std::abs(t - tmin) <= lid_tol || std::abs(t - tmax) <= lid_tol) && (q - t * a).norm() <= r_out)
-        ++lid;
-    }
-  }
+  for (std::size_t k = 0; k < P.size(); ++k) lid += on_lid(k);
   const double share = double(inliers.size() + std::size_t(lid)) / double(P.size());
   const double turn = normal_turn_rate(P, N, inliers, best.c, a, e1, e2);
   out.arc_deg = arc_deg;
   out.inlier_ratio = share;
   auto pct = [](double x) { return std::to_string(int(std::lround(100 * x))) + "%"; };
-  // Sphere test on the scored sample: the cylinder's share there against the best sphere's.
+  // Sphere test on the scored sample: the cylinder's share there (its lids included, as in the inlier
+  // share: a can seen from above is mostly lid, which a sphere's cap explains) against the best sphere's.
   int cyl_sample = 0;
   for (std::size_t k : sample) {
     double res;
-    cyl_sample += tester.test(best, P[k], N[k], res);
+    cyl_sample += tester.test(best, P[k], N[k], res) || on_lid(k);
   }
   // A sphere that fits the circumference has a radius near the cylinder's.
   const int sph_sample = cfg.sphere_ratio > 0
                              ? best_sphere_inliers(P, N, sample, cfg.distance_threshold_m, tester.cos_angle,
                                                    0.7 * best.r, 1.4 * best.r, 64, rng)
                              : 0;
+  // A band of a cylinder no taller than its radius is explained by a sphere as well; what tells them
+  // apart is the tilt of the normals along the axis: on a sphere n.a = t / R at height t, on a cylinder 0.
+  // The rate is r x the least-squares slope of n.a over t (1 on a sphere of the cylinder's radius).
+  double tilt = 0;
+  {
+    double st = 0, sn = 0, stt = 0, stn = 0;
+    for (std::size_t k : inliers) {
+      const double t = (P[k] - best.c).dot(a), n = N[k].dot(a);
+      st += t, sn += n, stt += t * t, stn += t * n;
+    }
+    const double m = double(inliers.size());
+    const double var = stt - st * st / std::max(1.0, m);
+    if (m >= 3 && var > 0) tilt = best.r * (stn - st * sn / m) / var;
+  }
   if (arc_deg < cfg.min_arc_deg) {
     out.reason = "inlier normals cover " + std::to_string(int(arc_deg)) +
                  " deg around the axis < min_arc_deg " + std::to_string(int(cfg.min_arc_deg)) +
@@ -404,10 +417,15 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
         "(1 on a cylinder, 0 on a plane): flat faces, not a cylinder",
         turn, cfg.min_normal_turn);
     out.reason = buf;
-  } else if (cfg.sphere_ratio > 0 && sph_sample > 0 && sph_sample >= cfg.sphere_ratio * cyl_sample) {
-    out.reason = "a sphere explains " + pct(double(sph_sample) / double(sample.size())) +
-                 " of the points, the cylinder " + pct(double(cyl_sample) / double(sample.size())) +
-                 ": a sphere, not a cylinder";
+  } else if (cfg.sphere_ratio > 0 && sph_sample > 0 && sph_sample >= cfg.sphere_ratio * cyl_sample &&
+             tilt >= 0.5) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "a sphere explains %s of the points, the cylinder %s, and the normals tilt along the axis "
+                  "%.2f x as fast as on a sphere of its radius: a sphere, not a cylinder",
+                  pct(double(sph_sample) / double(sample.size())).c_str(),
+                  pct(double(cyl_sample) / double(sample.size())).c_str(), tilt);
+    out.reason = buf;
   } else if (share < cfg.min_inlier_ratio) {
     out.reason = "inlier share " + std::to_string(share) + " < min_inlier_ratio " +
                  std::to_string(cfg.min_inlier_ratio) + ": not a cylinder";

@@ -33,7 +33,10 @@
 //     rate 1; across a flat face the normal stays, rate 0; points spanning under 40 degrees: 0);
 //   - sphere: a sphere of 0.7-1.4 x the cylinder's radius (same two-point-plus-normals RANSAC, 64
 //     hypotheses) explains at least sphere_ratio x as many of the scored points as the cylinder does (on a
-//     cylinder a sphere holds only a band around one circle; on a ball the cylinder holds only that band);
+//     cylinder a sphere holds only a band around one circle; on a ball the cylinder holds only that band)
+//     and the inlier normals tilt along the axis at least half as fast as on a sphere of the cylinder's
+//     radius (r x the slope of n.a over the axial position: 1 on a ball, 0 on a cylinder; a short band of
+//     a can, e.g. the red half of a label, is as well explained by a sphere but its normals do not tilt);
 //   - inlier share below min_inlier_ratio; radius outside radius_range_m.
 // Each refusal is valid = false with the reason. Deterministic for a given seed.
 #pragma once
