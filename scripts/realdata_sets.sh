@@ -4,9 +4,10 @@
 #
 #   scripts/realdata_sets.sh <git dir of that repository> [out dir, default out/realdata]
 #
-# The frames are YCB-Video data (Xiang et al., RSS 2018) carried by a repository WITHOUT a licence file,
-# and YCB-Video's own licence could not be confirmed: the sets are for local development only and
-# go to out/ (never committed). See each set's README.txt.
+# The frames are YCB-Video data (Xiang et al., RSS 2018), released under the MIT licence by the dataset's
+# first author (YCB_Video_toolbox README, commit 07f471a: "The YCB-Video dataset is released under the MIT
+# License"); the carrying repository has no licence file of its own and only the dataset's files are used.
+# The four sets this writes are committed in tests/data (README.txt and LICENSE.txt beside each).
 set -euo pipefail
 SRC_GIT=${1:?usage: $0 <git dir of carlocolizzi/YCB-Video_Augmented_Dataset> [out dir]}
 OUT=${2:-out/realdata}
@@ -54,8 +55,8 @@ lines = ["%s -- one real YCB-Video RGB-D frame (Asus Xtion Pro Live, 640x480), T
 lines += ["             %s  %s" % (f["path"], f["sha256"]) for f in src["files"]]
 lines += ["Data     : YCB-Video dataset, Y. Xiang, T. Schmidt, V. Narayanan, D. Fox, 'PoseCNN', RSS 2018",
           "           (rse-lab.cs.washington.edu/projects/posecnn). Object models: YCB object set (Calli et al.).",
-          "LICENCE  : NOT CLEARED. The carrying repository has no licence file; the YCB-Video frames' own licence",
-          "           could not be confirmed from here. Local development only: do not commit, do not redistribute.",
+          "LICENCE  : MIT (the YCB-Video dataset: 'released under the MIT License', YCB_Video_toolbox README by",
+          "           Y. Xiang, commit 07f471a). The carrying repository's own files are not used.",
           "Format   : rgb/<stamp>.png = the dataset's colour PNG, bytes unchanged (8-bit RGB).",
           "           depth/<stamp>.png = uint16 millimetres (dataset value / 10), 0 = missing, registered to colour.",
           "           camera.json: the dataset's intrinsics, depth_scale 1000 (units per metre).",
@@ -101,8 +102,7 @@ readme ycbv_0000_mug \
 cat >"$OUT/README.txt" <<EOF2
 Real YCB-Video frames in TUM layout with truth.json, made by scripts/realdata_sets.sh from
 github.com/carlocolizzi/YCB-Video_Augmented_Dataset at $full.
-LICENCE NOT CLEARED (no licence file in that repository; YCB-Video's own terms unconfirmed): local use only,
-never commit or redistribute these files.
+LICENCE: MIT (YCB-Video, see each README.txt); the same sets are in tests/data with their LICENSE.txt.
   ycbv_0050_soup     development  red soup can among a red box and a red drill
   ycbv_0001_chefcan  development  blue can, red box (no red cylinder)
   ycbv_0049_bowl     development  red bowl and red stripe, a blue tuna can (no red cylinder)
