@@ -23,16 +23,22 @@ namespace {
 
 class SelectNode final : public Stage {
  public:
-  enum In { kBlobs, kCylinders, kCamera };
+  enum In { kBlobs, kCylinders, kCamera, kTarget, kPose };
   enum Out { kBlobsOut, kIndex, kCylinder, kRejected };
   static Contract contract() {
     Contract c{"select",
-               "Pick one candidate blob by a policy: largest, nearest_center (image centre), best_fit "
+               "Pick one candidate blob by a policy: largest, nearest_center (image centre, or a target's "
+               "projection), best_fit "
                "(inlier ratio x arc coverage x closeness to expected_radius_m; needs cylinders). With "
                "cylinders, a candidate whose fit was refused cannot win. Says why each other one lost."};
     c.input("blobs", "blobs", "the candidates (blob_detect)");
     c.input("cylinders", "list<cylinder>", "one fit per blob (a map over the blobs)", true);
     c.input("camera", "camera", "its principal point is the image centre for nearest_center", true);
+    c.input("target", "point",
+            "nearest_center: where the object is expected (world frame, e.g. a tracker's estimate); the "
+            "blob nearest its projection wins instead (needs camera; absent, invalid or behind: the centre)",
+            true);
+    c.input("pose", "pose", "T_world_camera for target (absent: the camera frame is the world)", true);
     c.output("blobs", "blobs", "the winner alone (blob_index 0 downstream); empty with the reason if none");
     c.output("index", "int", "the winner's index in the candidate list, -1 = none");
     c.output("cylinder", "cylinder", "the winner's fit (valid = false with a reason without one)");
@@ -52,7 +58,16 @@ class SelectNode final : public Stage {
     const auto fits =
         ctx.has(kCylinders) ? candidate_fits(ctx.input<PacketList>(kCylinders)) : std::vector<CandidateFit>{};
     cv::Point2d pp;
-    if (ctx.has(kCamera)) pp = {ctx.input<Camera>(kCamera).cx, ctx.input<Camera>(kCamera).cy};
+    if (ctx.has(kCamera)) {
+      const Camera& cam = ctx.input<Camera>(kCamera);
+      pp = {cam.cx, cam.cy};
+      if (ctx.has(kTarget) && ctx.input<WorldPoint>(kTarget).valid) {
+        const Eigen::Isometry3d T =
+            ctx.has(kPose) ? ctx.input<Pose>(kPose).T_world_camera : Eigen::Isometry3d::Identity();
+        const Eigen::Vector3d q = T.inverse() * ctx.input<WorldPoint>(kTarget).p;
+        if (q.z() > 0) pp = {cam.fx * q.x() / q.z() + cam.cx, cam.fy * q.y() / q.z() + cam.cy};
+      }
+    }
     const Selection s = select_candidate(blobs, fits, cfg_, ctx.has(kCamera) ? &pp : nullptr);
     Blobs won{{}, s.reason, blobs.image_size};
     Cylinder cyl;

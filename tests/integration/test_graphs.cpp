@@ -71,7 +71,11 @@ TEST(ShippedGraphs, EveryGraphRuns) {
   by_type["blobs"] = gf::testing::load_graph("graphs/detect_red.json")
                          .run({{"rgb", by_type.at("rgb")}}, f.rgb_ts_ns)
                          .output("blobs");
+  // Where the object is expected (side_grasp's and side_forward's optional `target`): the first object.
+  by_type["point"] = gf::Packet::make(
+      gf::WorldPoint{gf::sim::builtin_world("two_cylinders").objects[0].position, true, 1, ""}, f.rgb_ts_ns);
   const std::map<std::string, std::string> input_of_type = {{"rgb_image", "rgb"},
+                                                            {"point", "point"},
                                                             {"depth_image", "depth"},
                                                             {"camera", "camera"},
                                                             {"pose", "pose"},
@@ -144,3 +148,42 @@ TEST(ShippedGraphs, SideGraspOnTheShelfWorld) {
 }
 
 }  // namespace
+
+// side_forward.json, the drone's forward view at object height: with two red cylinders in view (the shelf
+// world's, 0.6 m apart), the one whose expected position is given as `target` is taken, whichever is
+// nearer the image centre; its centroid lies on it. Without a target, the one nearer the centre.
+TEST(ShippedGraphs, SideForwardTakesTheCylinderAtTheTarget) {
+  gf::sim::Simulator sim(gf::sim::builtin_world("shelf"), 1);
+  const auto& objs = sim.world().objects;
+  gf::Graph g = gf::testing::load_graph("graphs/side_forward.json");
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();  // camera at (1.0, 0.05, 0.9) looking along +x
+  T.linear().col(0) = -Eigen::Vector3d::UnitY();
+  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
+  T.linear().col(2) = Eigen::Vector3d::UnitX();
+  T.translation() = Eigen::Vector3d(1.0, 0.05, 0.9);
+  const gf::sim::Frame f = sim.render(T, 1'000'000'000);
+  auto in = gf::testing::graph_inputs(f, sim.camera());
+  in["pose"] = gf::Packet::make(gf::Pose{T}, f.rgb_ts_ns);
+  auto centroid_with = [&](const gf::sim::Object* target) {
+    auto i = in;
+    if (target) i["target"] = gf::Packet::make(gf::WorldPoint{target->position, true, 1, ""}, f.rgb_ts_ns);
+    const auto& c = g.run(i, f.rgb_ts_ns).output("centroid").get<gf::WorldPoint>();
+    EXPECT_TRUE(c.valid) << c.reason;
+    return c.p;
+  };
+  auto nearest = [&](const Eigen::Vector3d& p) {
+    std::size_t best = 0;
+    for (std::size_t k = 1; k < objs.size(); ++k)
+      if ((objs[k].position - p).head<2>().norm() < (objs[best].position - p).head<2>().norm()) best = k;
+    return best;
+  };
+  for (std::size_t k = 0; k < objs.size(); ++k) {
+    SCOPED_TRACE(objs[k].id);
+    const Eigen::Vector3d c = centroid_with(&objs[k]);
+    EXPECT_EQ(nearest(c), k);
+    EXPECT_LT((c - objs[k].position).head<2>().norm(), objs[k].radius + 0.01);
+  }
+  // No target: the blob nearer the image centre (the camera is 5 cm towards +y: `past_d_max`, at y 0.30,
+  // is 0.25 m off the optical axis, `near_edge` 0.35 m).
+  EXPECT_EQ(objs[nearest(centroid_with(nullptr))].id, "past_d_max");
+}

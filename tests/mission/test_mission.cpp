@@ -248,6 +248,26 @@ TEST(MissionSide, ARedBallAtAShelfEdgeIsNeverGrasped) {
   }
 }
 
+// Seen from the approach side, a red ball at a shelf edge stands in front of a red cylinder on the next
+// shelf (world 171 of the campaign's seed 1, where this was found): the forward view fits the cylinder
+// behind, which is another track, so the ball is refused for it and the cylinder is processed once, later,
+// as itself. Before the forward view's gate check the ball's track was closed with the cylinder's plan and
+// the cylinder was grasped as a revisit.
+TEST(MissionSide, ACylinderBehindTheObjectIsNotTakenForIt) {
+  const gf::sim::World w = gf::sim::generate_world(/*seed=*/1, 171);
+  MissionConfig cfg;
+  MissionReport r = Mission(w, cfg, *env().per).run();
+  EXPECT_EQ(r.revisits, 0);
+  EXPECT_EQ(r.collisions, 0);
+  const ObjectReport* ball = find(r, "red_sphere_0");
+  ASSERT_NE(ball, nullptr);
+  EXPECT_FALSE(ball->grasped);
+  EXPECT_NE(ball->reason.find("is not track"), std::string::npos) << ball->reason;
+  const ObjectReport* can = find(r, "edge_0");
+  ASSERT_NE(can, nullptr);
+  EXPECT_TRUE(can->grasped) << can->reason;
+}
+
 TEST(MissionCli, UsageErrorsAndWorldRejection) {
   const std::string cli = GF_CLI;
   auto rc = [&](const std::string& args) {

@@ -145,7 +145,9 @@ struct Mission::Impl {
   double default_budget_s() const;
 
   // perception.cpp
-  View perceive(Graph& g);
+  // One frame through a graph. `expected`: where the object being processed should be (its track), given
+  // to graphs with a `target` input, whose selection then takes the blob nearest its projection.
+  View perceive(Graph& g, const Eigen::Vector3d* expected = nullptr);
   void overlay(const View& v, const std::string& step, const std::string& text,
                const gf::Grasp* plan_override = nullptr);
 

@@ -2,6 +2,7 @@
 // estimated pose) and the overlay of a decision.
 #include "mission_impl.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -38,11 +39,15 @@ std::string default_scripts_dir() {
 Perception::Perception(PluginLoader& loader, const std::string& dir)
     : detect_(Graph::load((fs::path(dir) / "detect.json").string(), loader)),
       top_(Graph::load((fs::path(dir) / "top_grasp.json").string(), loader)),
-      side_(Graph::load((fs::path(dir) / "side_grasp.json").string(), loader)) {}
+      side_(Graph::load((fs::path(dir) / "side_grasp.json").string(), loader)),
+      forward_(Graph::load(
+          (fs::path(dir) / (fs::exists(fs::path(dir) / "side_forward.json") ? "side_forward.json" : "side_grasp.json"))
+              .string(),
+          loader)) {}
 
 nlohmann::json Perception::latency_json() const {
   nlohmann::json j = nlohmann::json::object();
-  for (const auto* g : {&detect_, &top_, &side_})
+  for (const auto* g : {&detect_, &top_, &side_, &forward_})
     for (const auto& s : g->profiler().stats())
       if (s.calls > 0)
         j[g->spec().name + "." + s.node] = {
@@ -50,7 +55,7 @@ nlohmann::json Perception::latency_json() const {
   return j;
 }
 
-Mission::Impl::View Mission::Impl::perceive(Graph& g) {
+Mission::Impl::View Mission::Impl::perceive(Graph& g, const Eigen::Vector3d* expected) {
   View v;
   v.est = drone.odometry();
   v.T_est_camera = drone.camera_from(v.est);
@@ -60,11 +65,14 @@ Mission::Impl::View Mission::Impl::perceive(Graph& g) {
   // A stage that fails on this frame (bad input it cannot handle) refuses the view, it never ends the
   // mission: the view has no outputs, so every step that reads it refuses or retries with its reason.
   try {
-    v.out = g.run({{"rgb", Packet::make(gf::RgbImage{v.frame.rgb}, ts)},
-                   {"depth", Packet::make(gf::DepthImage{v.frame.depth}, ts)},
-                   {"camera", Packet::make(camera, ts)},
-                   {"pose", Packet::make(pose, ts)}},
-                  ts);
+    std::map<std::string, Packet> in{{"rgb", Packet::make(gf::RgbImage{v.frame.rgb}, ts)},
+                                     {"depth", Packet::make(gf::DepthImage{v.frame.depth}, ts)},
+                                     {"camera", Packet::make(camera, ts)},
+                                     {"pose", Packet::make(pose, ts)}};
+    const auto& names = g.input_names();
+    if (expected && std::find(names.begin(), names.end(), "target") != names.end())
+      in.emplace("target", Packet::make(WorldPoint{*expected, true, 1, ""}, ts));
+    v.out = g.run(in, ts);
   } catch (const std::exception& e) {
     v.out = gf::Frame{};
     log(std::string("perception error (view refused): ") + e.what());

@@ -37,15 +37,15 @@ std::optional<Eigen::Vector3d> cap_centre(const Points* cloud) {
 }  // namespace
 
 Mission::Impl::Step Mission::Impl::side_edge() {
-  View v = perceive(per.side());
-  // (the plane edge is computed about the blob nearest the image centre: blob 0 is the largest, and after
-  // the outward shift the object is still the only red blob in view)
+  View v = perceive(per.side(), &target);
+  // (the graph takes the blob nearest the projection of the object's estimated position, not the one
+  // nearest the image centre: after the outward shift a neighbour may be nearer the centre)
   const auto* e = output<PlaneEdge>(v.out, "plane_edge");
   const auto* g = output<gf::Grasp>(v.out, "grasp");
   const auto* cen = output<WorldPoint>(v.out, "centroid");
   if (cen && cen->valid) {
-    // The blob nearest the image centre may be a neighbour once the view moved outwards: the object in
-    // view must still be the one being processed (inside its track's gate).
+    // The blob chosen must still be the object being processed (inside its track's gate): a neighbour
+    // hiding it, or the object gone from view, is refused.
     const Detection det = detection(cen->p, v, cfg.object_radius_m);
     if (memory.gate_margin(memory.track(cur_track), det) < 0)
       return refuse(
@@ -177,9 +177,10 @@ Mission::Impl::Step Mission::Impl::side_plan() {
   Fused f;
   const WorldPoint* last_centroid = nullptr;
   WorldPoint centroid_copy;
+  Detection centroid_det;
   for (int i = 0; i < std::max(1, cfg.plan_frames); ++i) {
     if (i > 0) drone.hover(cfg.plan_frame_gap_s);
-    View v = perceive(per.side());
+    View v = perceive(per.forward(), &target);
     const auto* cen = output<WorldPoint>(v.out, "centroid");
     const auto* cyl = output<Cylinder>(v.out, "cylinder");
     const auto* ver = output<Verdict>(v.out, "verdict");
@@ -193,7 +194,10 @@ Mission::Impl::Step Mission::Impl::side_plan() {
     in.camera_position = v.T_est_camera.translation();
     gf::Grasp g = estimate_grasp(in, PoseEstimatorConfig{});
     if (i == 0) overlay(v, "side_plan", std::string("side plan: ") + to_string(g.mode) + " " + g.reason, &g);
-    if (cen && cen->valid) centroid_copy = *cen, last_centroid = &centroid_copy;
+    if (cen && cen->valid) {
+      centroid_copy = *cen, last_centroid = &centroid_copy;
+      centroid_det = detection(cen->p, v, cfg.object_radius_m);
+    }
     ++f.n;
     // The mission grasps only what the forward view fits as a cylinder: from above, a standing cylinder
     // and a ball are the same circle, and the estimator's cap or centroid fall-backs would plan on either.
@@ -204,14 +208,26 @@ Mission::Impl::Step Mission::Impl::side_plan() {
                       : std::string("no fit")) +
                  "); the planner's " + g.point_source + " fall-back is not grasped";
     }
+    // The cylinder fitted must be the object being processed (inside its track's gate): from the
+    // approach side another object may stand in front of it or beside it.
+    if (g.mode == gf::Grasp::Side) {
+      const Detection det = detection(g.point, v, cfg.object_radius_m);
+      if (const double m = memory.gate_margin(memory.track(cur_track), det); m < 0) {
+        g.mode = gf::Grasp::None;
+        g.reason = fmt("the cylinder in view at %s is not track %d (%.2f m outside its gate): another object "
+                       "in front of it or beside it",
+                       vec3(g.point).c_str(), cur_track, -m);
+      }
+    }
     if (g.mode == gf::Grasp::Side)
       f.add(g);
     else if (f.refusal.empty())
       f.refusal = g.reason;
   }
   if (!f.accepted()) {
-    if (last_centroid) {
-      // Re-aim at the centroid: face it from the approach distance.
+    if (last_centroid && memory.gate_margin(memory.track(cur_track), centroid_det) >= 0) {
+      // Re-aim at the centroid (when it is the object's: inside its track's gate): face it from the
+      // approach distance.
       Eigen::Vector3d d = last_centroid->p - drone.setpoint().p;
       side_yaw = std::atan2(d.y(), d.x());
       target = last_centroid->p;

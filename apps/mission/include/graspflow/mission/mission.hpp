@@ -158,11 +158,13 @@ class Perception {
   Graph& detect() { return detect_; }
   Graph& top() { return top_; }
   Graph& side() { return side_; }
+  // The forward view of SIDE_PLAN: side_forward.json, or side_grasp.json when the folder has none.
+  Graph& forward() { return forward_; }
   // p50/p99 in ms per "graph.node" over every call so far.
   nlohmann::json latency_json() const;
 
  private:
-  Graph detect_, top_, side_;
+  Graph detect_, top_, side_, forward_;
 };
 
 // The graphs/ folder: $GRASPFLOW_GRAPHS, else ./graphs, else the source tree's, else the install prefix's.
