@@ -1,6 +1,7 @@
 // graphs/detect.json (hsv_threshold -> blob_detect -> back_project) run embedded, against the same three
 // stage functions called directly, on the same simulated 640x480 frame, in the same process.
 // Figure `detect_graph_vs_direct_ratio` (target <= 1.05), and both times in ms (medians of interleaved runs).
+#include <stdexcept>
 #include <algorithm>
 #include <chrono>
 #include <iostream>
@@ -32,15 +33,20 @@ int main() {
 
   // The direct path with the graph's own parameters.
   const auto& nodes = g.spec().nodes;
-  auto params = [&](const std::string& id) { return g.spec().node(id)->params; };
+  // The nodes of detect_red.json, flattened into detect.json under its node `detect`.
+  auto params = [&](const std::string& id) {
+    const gf::NodeSpec* n = g.spec().node(id);
+    if (!n) throw std::runtime_error("detect.json has no node `" + id + "` (its nodes changed?)");
+    return n->params;
+  };
   gf::vision::HsvConfig hc;
-  auto red = params("red");
+  auto red = params("detect/red");
   hc.hue = {red["hue"][0], red["hue"][1]};
   hc.saturation = {red["saturation"][0], red["saturation"][1]};
   hc.value = {red["value"][0], red["value"][1]};
   gf::vision::HsvThreshold hsv(hc);
   gf::vision::BlobConfig bc;
-  auto bp = params("blobs");
+  auto bp = params("detect/blobs");
   bc.min_area_px = bp.value("min_area_px", bc.min_area_px);
   bc.merge_distance_px = bp.value("merge_distance_px", bc.merge_distance_px);
   bc.max_blobs = bp.value("max_blobs", bc.max_blobs);
