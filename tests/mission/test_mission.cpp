@@ -268,6 +268,23 @@ TEST(MissionSide, ACylinderBehindTheObjectIsNotTakenForIt) {
   EXPECT_TRUE(can->grasped) << can->reason;
 }
 
+// Rolled 90 degrees the body reaches 0.35 m up and down: at the approach pose of a low shelf it meets what
+// lies on the floor beside it (world 78 of the campaign's seed 1). The descent then takes the nearest free
+// pose that still holds the object in view (here 0.1 m higher) and the object is grasped; before, it was
+// refused with "no safe descent to the object".
+TEST(MissionSide, ABlockedDescentTakesTheNearestFreePose) {
+  const gf::sim::World w = gf::sim::generate_world(/*seed=*/1, 78);
+  MissionConfig cfg;
+  MissionReport r = Mission(w, cfg, *env().per).run();
+  EXPECT_EQ(r.collisions, 0);
+  const ObjectReport* can = find(r, "edge_0");
+  ASSERT_NE(can, nullptr);
+  EXPECT_TRUE(can->grasped) << can->reason;
+  bool moved = false;
+  for (const auto& line : r.log) moved = moved || line.find("higher than the approach pose") != std::string::npos;
+  EXPECT_TRUE(moved);
+}
+
 TEST(MissionCli, UsageErrorsAndWorldRejection) {
   const std::string cli = GF_CLI;
   auto rc = [&](const std::string& args) {

@@ -129,6 +129,8 @@ struct Mission::Impl {
   Grasp plan;
   double side_yaw = 0;
   double side_closer = 0;  // the side poses this much nearer the object than the edge's approach pose
+  double side_lateral = 0;  // ... this much to the left of the approach line
+  double side_raise = 0;    // ... this much higher
   bool cur_open = false;
   int cur_track = -1;
   bool edge_refined = false;

@@ -22,7 +22,7 @@ void Mission::Impl::open_object(int track) {
   target = memory.track(track).p;
   view_height = cfg.approach_height_m;
   edge = PlaneEdge{};
-  side_closer = 0;
+  side_closer = side_lateral = side_raise = 0;
   edge_refined = false;
   axis_from_above.reset();
   plan = gf::Grasp{};

@@ -105,15 +105,20 @@ Mission::Impl::Step Mission::Impl::side_edge() {
                              cfg.d_max_m, vec3(e->approach.translation()).c_str(), e->approach_yaw_deg)};
 }
 
-// The side-approach body pose: camera at object height, `extra` metres higher, `side_closer` metres nearer
-// the object than the approach pose the edge gave.
+// The side-approach body pose: camera at object height, `extra` + `side_raise` metres higher,
+// `side_closer` metres nearer the object than the approach pose the edge gave and `side_lateral` metres
+// to its left (yaw unchanged: still facing along the approach).
 BodyPose Mission::Impl::side_pose(double roll, double extra) const {
   Eigen::Vector3d cam = edge.approach.translation();
   Eigen::Vector3d to = target - cam;
   to.z() = 0;
-  if (side_closer > 0 && to.norm() > side_closer) cam += side_closer * to.normalized();
+  if (to.norm() > 1e-6) {
+    const Eigen::Vector3d u = to.normalized(), across(-u.y(), u.x(), 0);
+    if (side_closer > 0 && to.norm() > side_closer) cam += side_closer * u;
+    cam += side_lateral * across;
+  }
   // Camera at the object's mid-height: halfway between the support and the top seen from above.
-  cam.z() = 0.5 * (edge.support_height_m + target.z()) + extra;
+  cam.z() = 0.5 * (edge.support_height_m + target.z()) + extra + side_raise;
   BodyPose b = flight.body_for_camera(cam, side_yaw, roll);
   return b;
 }
@@ -154,22 +159,28 @@ Mission::Impl::Step Mission::Impl::side_face() {
   return {Outcome::Next, fmt("facing the object, yaw %.1f deg", side_yaw / kDeg)};
 }
 // Down to object height at the approach distance; where that is blocked (a second shelf behind the drone,
-// a table beside it), nearer the object in 0.1 m steps, as long as the forward view still holds it
-// (cfg.side_closer_max_m).
+// a table or a lying object beside it: the rolled body reaches 0.35 m up and down), the nearest free pose
+// that still holds the object in the forward view: nearer the object in 0.1 m steps (up to
+// cfg.side_closer_max_m), 0.1 m to either side, then 0.1 m higher (the object stays within the image's
+// central region at these distances).
 Mission::Impl::Step Mission::Impl::side_descend() {
   std::string first;
-  for (double closer = 0; closer <= cfg.side_closer_max_m + 1e-9; closer += 0.1) {
-    side_closer = closer;
-    if (cfg.flight.use_map && closer > 0 && !flight.unsafe(side_pose(kPi / 2, 0)).empty()) continue;
-    auto f = flight.fly_to(side_pose(kPi / 2, 0));
-    if (f)
-      return {Outcome::Next, closer > 0 ? fmt("descended to object height, %.1f m nearer than the approach "
-                                              "pose (there: %s)",
-                                              closer, first.c_str())
-                                        : std::string("descended to object height")};
-    if (first.empty()) first = f.reason;
-  }
-  side_closer = 0;
+  for (double raise : {0.0, 0.1})
+    for (double closer = 0; closer <= cfg.side_closer_max_m + 1e-9; closer += 0.1)
+      for (double lateral : {0.0, 0.1, -0.1}) {
+        side_raise = raise, side_closer = closer, side_lateral = lateral;
+        const bool moved = raise > 0 || closer > 0 || lateral != 0;
+        if (cfg.flight.use_map && moved && !flight.unsafe(side_pose(kPi / 2, 0)).empty()) continue;
+        auto f = flight.fly_to(side_pose(kPi / 2, 0));
+        if (f)
+          return {Outcome::Next,
+                  moved ? fmt("descended to object height, %.1f m nearer, %.1f m aside and %.1f m higher than the "
+                              "approach pose (there: %s)",
+                              closer, lateral, raise, first.c_str())
+                        : std::string("descended to object height")};
+        if (first.empty()) first = f.reason;
+      }
+  side_raise = side_closer = side_lateral = 0;
   return refuse("no safe descent to the object: " + first);
 }
 
