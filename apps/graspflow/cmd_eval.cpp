@@ -127,7 +127,9 @@ Registrar reg(
       app.add_option(
           "--out", o->out,
           "Folder for trials.csv, eval.json, table.txt and the PNG plots (mission: also timing.json)");
-      app.add_option("--graphs", o->graphs, "Folder holding detect.json, top_grasp.json, side_grasp.json (and side_forward.json for the forward view; else side_grasp.json)");
+      app.add_option("--graphs", o->graphs,
+                     "Folder holding detect.json, top_grasp.json, side_grasp.json (and side_forward.json for "
+                     "the forward view; else side_grasp.json)");
       app.add_flag("--json", o->json, "Print one JSON object instead of the table");
       app.add_flag("--map,!--no-map", o->map,
                    "mission: check every flight against the occupancy map and plan around what blocks it "

@@ -27,7 +27,9 @@ Registrar reg(
       app.add_option("--seed", o->seed, "Seed of the sensor noise and the hover wander");
       app.add_option("--out", o->out,
                      "Folder for report.json, log.txt, the overlay images and flight_path.png");
-      app.add_option("--graphs", o->graphs, "Folder holding detect.json, top_grasp.json, side_grasp.json (and side_forward.json for the forward view; else side_grasp.json)");
+      app.add_option("--graphs", o->graphs,
+                     "Folder holding detect.json, top_grasp.json, side_grasp.json (and side_forward.json for "
+                     "the forward view; else side_grasp.json)");
       app.add_flag("--json", o->json, "Print one JSON object (the state log goes to stderr)");
       app.add_option("--budget", o->budget_s,
                      "Flight budget (s): then the drone returns and lands (default: from the scan)")

@@ -74,12 +74,9 @@ TEST(ShippedGraphs, EveryGraphRuns) {
   // Where the object is expected (side_grasp's and side_forward's optional `target`): the first object.
   by_type["point"] = gf::Packet::make(
       gf::WorldPoint{gf::sim::builtin_world("two_cylinders").objects[0].position, true, 1, ""}, f.rgb_ts_ns);
-  const std::map<std::string, std::string> input_of_type = {{"rgb_image", "rgb"},
-                                                            {"point", "point"},
-                                                            {"depth_image", "depth"},
-                                                            {"camera", "camera"},
-                                                            {"pose", "pose"},
-                                                            {"blobs", "blobs"}};
+  const std::map<std::string, std::string> input_of_type = {{"rgb_image", "rgb"},     {"point", "point"},
+                                                            {"depth_image", "depth"}, {"camera", "camera"},
+                                                            {"pose", "pose"},         {"blobs", "blobs"}};
   for (const auto& file : shipped_graphs()) {
     SCOPED_TRACE(file);
     gf::Graph g = gf::testing::load_graph(file);

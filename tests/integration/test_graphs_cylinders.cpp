@@ -238,21 +238,25 @@ TEST(FindCylinders, StreamTumFolderDepthInMillimetres) {
 // ycbv_0000_mug is held out: nobody looked at it while building; it is scored like the others.
 struct RealCase {
   const char* set;
-  int cylinders;           // expected number reported (-1: from truth.json)
-  double radius_m;         // > 0: one of them has this radius (size truth only)
-  const char* open;        // not empty: known not to hold yet, and why
+  int cylinders;     // expected number reported (-1: from truth.json)
+  double radius_m;   // > 0: one of them has this radius (size truth only)
+  const char* open;  // not empty: known not to hold yet, and why
 };
 const RealCase kReal[] = {
     {"ycbv_0050_soup", -1, 0,
      "the part-hidden can is fitted at 40.3 mm (true 33.1): its Xtion depth is flatter than the can (the "
      "normals agree with 40 mm, the 70-degree visible arc cannot tell)"},
-    {"ycbv_0001_chefcan", -1, 0, "the rounded vertical edge of the red cracker box is accepted as a 17.9 mm cylinder"},
+    {"ycbv_0001_chefcan", -1, 0,
+     "the rounded vertical edge of the red cracker box is accepted as a 17.9 mm cylinder"},
     {"ycbv_0049_bowl", -1, 0,
-     "the red bowl is accepted as a 73 mm cylinder: a sphere explains it as well, but its wall's normals tilt "
+     "the red bowl is accepted as a 73 mm cylinder: a sphere explains it as well, but its wall's normals "
+     "tilt "
      "along the axis 0.31 x as fast as a sphere's (< 0.5; a ball 0.66-0.97, a can 0-0.25)"},
-    {"ycbv_0000_mug", -1, 0, "held out: the mug, partly hidden by a red foam brick, is refused (inlier share 0.36)"},
+    {"ycbv_0000_mug", -1, 0,
+     "held out: the mug, partly hidden by a red foam brick, is refused (inlier share 0.36)"},
     {"uois_image_0000", 1, 0.0331,
-     "the soup can is found (32.2 mm), but the orange drill's motor housing and base are reported as cylinders"},
+     "the soup can is found (32.2 mm), but the orange drill's motor housing and base are reported as "
+     "cylinders"},
     {"uois_image_0003", 1, 0.0331, "the soup can standing on another can is refused (inlier share 0.42)"},
     {"nv6dof_red_mug", 1, 0, ""},
     {"nv6dof_cylinder", 1, 0, ""},

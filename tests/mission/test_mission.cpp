@@ -281,7 +281,8 @@ TEST(MissionSide, ABlockedDescentTakesTheNearestFreePose) {
   ASSERT_NE(can, nullptr);
   EXPECT_TRUE(can->grasped) << can->reason;
   bool moved = false;
-  for (const auto& line : r.log) moved = moved || line.find("higher than the approach pose") != std::string::npos;
+  for (const auto& line : r.log)
+    moved = moved || line.find("higher than the approach pose") != std::string::npos;
   EXPECT_TRUE(moved);
 }
 

@@ -128,7 +128,7 @@ struct Mission::Impl {
   PlaneEdge edge;
   Grasp plan;
   double side_yaw = 0;
-  double side_closer = 0;  // the side poses this much nearer the object than the edge's approach pose
+  double side_closer = 0;   // the side poses this much nearer the object than the edge's approach pose
   double side_lateral = 0;  // ... this much to the left of the approach line
   double side_raise = 0;    // ... this much higher
   bool cur_open = false;

@@ -41,7 +41,8 @@ Perception::Perception(PluginLoader& loader, const std::string& dir)
       top_(Graph::load((fs::path(dir) / "top_grasp.json").string(), loader)),
       side_(Graph::load((fs::path(dir) / "side_grasp.json").string(), loader)),
       forward_(Graph::load(
-          (fs::path(dir) / (fs::exists(fs::path(dir) / "side_forward.json") ? "side_forward.json" : "side_grasp.json"))
+          (fs::path(dir) /
+           (fs::exists(fs::path(dir) / "side_forward.json") ? "side_forward.json" : "side_grasp.json"))
               .string(),
           loader)) {}
 

@@ -173,11 +173,13 @@ Mission::Impl::Step Mission::Impl::side_descend() {
         if (cfg.flight.use_map && moved && !flight.unsafe(side_pose(kPi / 2, 0)).empty()) continue;
         auto f = flight.fly_to(side_pose(kPi / 2, 0));
         if (f)
-          return {Outcome::Next,
-                  moved ? fmt("descended to object height, %.1f m nearer, %.1f m aside and %.1f m higher than the "
-                              "approach pose (there: %s)",
-                              closer, lateral, raise, first.c_str())
-                        : std::string("descended to object height")};
+          return {
+              Outcome::Next,
+              moved
+                  ? fmt("descended to object height, %.1f m nearer, %.1f m aside and %.1f m higher than the "
+                        "approach pose (there: %s)",
+                        closer, lateral, raise, first.c_str())
+                  : std::string("descended to object height")};
         if (first.empty()) first = f.reason;
       }
   side_raise = side_closer = side_lateral = 0;
@@ -225,9 +227,10 @@ Mission::Impl::Step Mission::Impl::side_plan() {
       const Detection det = detection(g.point, v, cfg.object_radius_m);
       if (const double m = memory.gate_margin(memory.track(cur_track), det); m < 0) {
         g.mode = gf::Grasp::None;
-        g.reason = fmt("the cylinder in view at %s is not track %d (%.2f m outside its gate): another object "
-                       "in front of it or beside it",
-                       vec3(g.point).c_str(), cur_track, -m);
+        g.reason =
+            fmt("the cylinder in view at %s is not track %d (%.2f m outside its gate): another object "
+                "in front of it or beside it",
+                vec3(g.point).c_str(), cur_track, -m);
       }
     }
     if (g.mode == gf::Grasp::Side)

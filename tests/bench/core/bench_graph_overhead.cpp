@@ -1,10 +1,10 @@
 // graphs/detect.json (hsv_threshold -> blob_detect -> back_project) run embedded, against the same three
 // stage functions called directly, on the same simulated 640x480 frame, in the same process.
 // Figure `detect_graph_vs_direct_ratio` (target <= 1.05), and both times in ms (medians of interleaved runs).
-#include <stdexcept>
 #include <algorithm>
 #include <chrono>
 #include <iostream>
+#include <stdexcept>
 
 #include "bench_figures.hpp"
 #include "graspflow/core/graspflow.hpp"

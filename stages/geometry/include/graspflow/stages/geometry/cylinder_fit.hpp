@@ -24,8 +24,8 @@
 // Outputs: axis (unit; mostly-vertical axes point up, others have yaw folded into (-90, 90]), radius, length
 // = inlier extent along the axis, centre of that axis segment (the grasp point), inliers (at
 // distance_threshold_m), inlier_ratio (lateral inliers plus lid points: inside the radius at either end,
-// normals along the axis; over all points), arc_deg, rms. Shape tests come before the radius window, so a box or
-// a ball is refused for what it is:
+// normals along the axis; over all points), arc_deg, rms. Shape tests come before the radius window, so a box
+// or a ball is refused for what it is:
 //   - flat faces: the inlier normals cover less than min_arc_deg around the axis (10-degree bins holding
 //     >= 2% of the inliers: a box gives one per face, the visible half of a cylinder about 14), or the
 //     normals turn around the axis less than min_normal_turn x as fast as the points do (the median over
@@ -66,7 +66,7 @@ struct CylinderConfig {
   double robust_sigma_k = 3;                // refinement gate: k x robust sigma of the radial residuals
   double min_distance_threshold_m = 0.002;  // ... never tighter than this
   double end_trim_m = 0.01;                 // refinement skips points this close to either end (rims, lids)
-  double sphere_ratio = 1.0;  // a sphere explaining >= this x the cylinder's share of points: a sphere
+  double sphere_ratio = 1.0;     // a sphere explaining >= this x the cylinder's share of points: a sphere
   double min_normal_turn = 0.5;  // normals turning slower than this x their positions: flat faces
 };
 
