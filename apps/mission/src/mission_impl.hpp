@@ -159,6 +159,11 @@ struct Mission::Impl {
 
   // states_scan.cpp
   Detection detection(const Eigen::Vector3d& p, const View& v, double bias_m) const;
+  // How far inside the gate of the track being processed a point seen in `v` lies (< 0: outside, another
+  // object).
+  double track_gate_margin(const Eigen::Vector3d& p, const View& v) const {
+    return memory.gate_margin(memory.track(cur_track), detection(p, v, cfg.object_radius_m));
+  }
   void open_object(int track);
   Step retry(State again, const std::string& why);
   Step refuse(const std::string& why);

@@ -46,8 +46,7 @@ Mission::Impl::Step Mission::Impl::side_edge() {
   if (cen && cen->valid) {
     // The blob chosen must still be the object being processed (inside its track's gate): a neighbour
     // hiding it, or the object gone from view, is refused.
-    const Detection det = detection(cen->p, v, cfg.object_radius_m);
-    if (memory.gate_margin(memory.track(cur_track), det) < 0)
+    if (track_gate_margin(cen->p, v) < 0)
       return refuse(
           fmt("the object in view at %s is not track %d (%.2f m from its %s): another object beside it",
               vec3(cen->p).c_str(), cur_track, (cen->p - memory.track(cur_track).p).head<2>().norm(),
@@ -188,9 +187,9 @@ Mission::Impl::Step Mission::Impl::side_descend() {
 
 Mission::Impl::Step Mission::Impl::side_plan() {
   Fused f;
-  const WorldPoint* last_centroid = nullptr;
-  WorldPoint centroid_copy;
-  Detection centroid_det;
+  // The last centroid seen, when it is the object's (inside its track's gate): where a retry re-aims.
+  Eigen::Vector3d aim = Eigen::Vector3d::Zero();
+  bool have_aim = false;
   for (int i = 0; i < std::max(1, cfg.plan_frames); ++i) {
     if (i > 0) drone.hover(cfg.plan_frame_gap_s);
     View v = perceive(per.forward(), &target);
@@ -208,8 +207,8 @@ Mission::Impl::Step Mission::Impl::side_plan() {
     gf::Grasp g = estimate_grasp(in, PoseEstimatorConfig{});
     if (i == 0) overlay(v, "side_plan", std::string("side plan: ") + to_string(g.mode) + " " + g.reason, &g);
     if (cen && cen->valid) {
-      centroid_copy = *cen, last_centroid = &centroid_copy;
-      centroid_det = detection(cen->p, v, cfg.object_radius_m);
+      have_aim = track_gate_margin(cen->p, v) >= 0;
+      aim = cen->p;
     }
     ++f.n;
     // The mission grasps only what the forward view fits as a cylinder: from above, a standing cylinder
@@ -224,8 +223,7 @@ Mission::Impl::Step Mission::Impl::side_plan() {
     // The cylinder fitted must be the object being processed (inside its track's gate): from the
     // approach side another object may stand in front of it or beside it.
     if (g.mode == gf::Grasp::Side) {
-      const Detection det = detection(g.point, v, cfg.object_radius_m);
-      if (const double m = memory.gate_margin(memory.track(cur_track), det); m < 0) {
+      if (const double m = track_gate_margin(g.point, v); m < 0) {
         g.mode = gf::Grasp::None;
         g.reason =
             fmt("the cylinder in view at %s is not track %d (%.2f m outside its gate): another object "
@@ -239,12 +237,12 @@ Mission::Impl::Step Mission::Impl::side_plan() {
       f.refusal = g.reason;
   }
   if (!f.accepted()) {
-    if (last_centroid && memory.gate_margin(memory.track(cur_track), centroid_det) >= 0) {
+    if (have_aim) {
       // Re-aim at the centroid (when it is the object's: inside its track's gate): face it from the
       // approach distance.
-      Eigen::Vector3d d = last_centroid->p - drone.setpoint().p;
+      Eigen::Vector3d d = aim - drone.setpoint().p;
       side_yaw = std::atan2(d.y(), d.x());
-      target = last_centroid->p;
+      target = aim;
     }
     if (cur.retries >= cfg.max_retries)
       return refuse("no side grasp from the forward view: " + f.refusal +
