@@ -170,7 +170,7 @@ TEST(OccupancyMap, BoxCheckAgainstAShelf) {
   EXPECT_NEAR(map.box_clearance(b, 0.3), 0.05, map.resolution());
   b.c.x() += 0.1;
   Eigen::Vector3d where;
-  EXPECT_TRUE(map.box_blocked(b, &where));
+  EXPECT_TRUE(map.box_blocked(b, 0, &where));
   EXPECT_GT(where.x(), 0.65);
   EXPECT_DOUBLE_EQ(map.box_clearance(b, 0.3), 0.0);
   // Above the shelf top the same box is free.
@@ -179,7 +179,7 @@ TEST(OccupancyMap, BoxCheckAgainstAShelf) {
   // Excused: the voxels inside the excuse box are ignored.
   b.c.z() = 0.5;
   OrientedBox excuse{{1.0, 0, 0.4}, Eigen::Matrix3d::Identity(), {0.5, 0.7, 0.6}};
-  EXPECT_FALSE(map.box_blocked(b, nullptr, &excuse));
+  EXPECT_FALSE(map.box_blocked(b, 0, nullptr, &excuse));
 }
 
 // A surface counts where it was seen, not at the face of the voxel it fell in: a shelf face 2 cm inside
@@ -207,6 +207,60 @@ TEST(OccupancyMap, ASurfaceCountsWhereItWasSeenNotAtItsVoxel) {
   EXPECT_FALSE(map.box_blocked(b));
   b.c.x() = 0.72 - reach + 0.012;
   EXPECT_TRUE(map.box_blocked(b));
+}
+
+// The same in height: a table top 2 cm into a voxel ([0.70, 0.75) in z) is where it was seen, so a box
+// 1 cm above it is free and 2 cm above it 2 cm clear; with whole voxels it would be blocked up to 0.75 (a
+// body hovering 0.11 m above a can standing on the floor was refused for 0.06 m).
+TEST(OccupancyMap, ATopCountsWhereItWasSeenNotAtItsVoxel) {
+  gf::sim::World w;
+  w.shelves.push_back(shelf({1.0, 0, 0.36}, {0.6, 1.0, 0.72}));  // top at z = 0.72
+  OccupancyMap map(room_config());
+  scan_world(w, map, -0.4, 2.4, -1.2, 1.2, 1.6, 0.4);
+  const Eigen::Vector3d h(0.2, 0.2, 0.08);
+  OrientedBox b{{1.0, 0, 0.72 + 0.08 + 0.02}, Eigen::Matrix3d::Identity(), h};
+  EXPECT_FALSE(map.box_blocked(b));
+  EXPECT_NEAR(map.box_clearance(b, 0.3), 0.02, 0.008);
+  b.c.z() = 0.72 + 0.08 + 0.01;
+  EXPECT_FALSE(map.box_blocked(b));
+  b.c.z() = 0.72 + 0.08 - 0.01;
+  EXPECT_TRUE(map.box_blocked(b));
+}
+
+// A clearance is a distance: the body grown by a ball, not a box grown along its axes, whose corners
+// reach sqrt(2) x the clearance out (0.14 m for 0.10 m: a post 0.12 m off the body's corner refused a
+// grasp pose that the truth shows 0.12 m clear). Level and yawed 30 deg, a post seen by the survey
+// 0.12 m from the corner along the diagonal is clear at 0.10 and blocked at 0.15; the clearance measured
+// is the same distance, and a rolled body (upright, as in horizontal mode) is measured the same way.
+TEST(OccupancyMap, AClearanceIsADistanceNotAGrownBox) {
+  for (double yaw_deg : {0.0, 30.0}) {
+    SCOPED_TRACE(yaw_deg);
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw_deg * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Vector3d h(0.35, 0.35, 0.08), c(0.2, 0.0, 0.5);
+    // The body's corner towards +x +y, and the diagonal out of it; the post's near corner on it.
+    const Eigen::Vector3d corner = c + R * Eigen::Vector3d(h.x(), h.y(), 0);
+    const Eigen::Vector3d diag = (R * Eigen::Vector3d(1, 1, 0)).normalized();
+    const double gap = 0.12, half = 0.05;
+    // A 0.1 m square post, axis-aligned, whose corner nearest the body lies on the diagonal.
+    const Eigen::Vector3d near = corner + gap * diag;
+    const Eigen::Vector3d sgn(diag.x() > 0 ? 1 : -1, diag.y() > 0 ? 1 : -1, 0);
+    gf::sim::World w;
+    w.shelves.push_back(shelf({near.x() + sgn.x() * half, near.y() + sgn.y() * half, 0.45}, {0.1, 0.1, 0.9}));
+    OccupancyMap map(room_config());
+    scan_world(w, map, -0.4, 2.4, -1.2, 1.2, 1.6, 0.4);
+    const OrientedBox b{c, R, h};
+    EXPECT_FALSE(map.box_blocked(b, 0.10)) << "clearance " << map.box_clearance(b, 0.3);
+    EXPECT_TRUE(map.box_blocked(b, 0.15));
+    EXPECT_NEAR(map.box_clearance(b, 0.3), gap, 0.015);
+    // Upright (rolled 90 deg about the body's x, as in horizontal mode): 0.16 m deep towards the post's
+    // side, so farther from it, and measured and checked alike.
+    const Eigen::Matrix3d Rr = R * Eigen::AngleAxisd(90 * kDeg, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    const OrientedBox up{c, Rr, h};
+    const double d_up = map.box_clearance(up, 0.6);
+    EXPECT_GT(d_up, gap);  // the upright box is narrower towards the post
+    EXPECT_FALSE(map.box_blocked(up, d_up - 0.01));
+    EXPECT_TRUE(map.box_blocked(up, d_up + 0.01));
+  }
 }
 
 TEST(OccupancyMap, BadFrameIsAClearError) {

@@ -33,6 +33,7 @@ OccupancyMap::OccupancyMap(const OccupancyMapConfig& cfg) : cfg_(cfg) {
   column_top_.assign(std::size_t(nx_) * ny_, int16_t(-1));
   column_low_.assign(std::size_t(nx_) * ny_, int16_t(nz_));
   column_ext_.resize(std::size_t(nx_) * ny_ * 4);
+  column_zmax_.assign(std::size_t(nx_) * ny_, -std::numeric_limits<float>::infinity());
   for (std::size_t i = 0; i < column_ext_.size(); i += 2) {
     column_ext_[i] = std::numeric_limits<float>::infinity();
     column_ext_[i + 1] = -std::numeric_limits<float>::infinity();
@@ -85,6 +86,7 @@ void OccupancyMap::note_hit(std::size_t col, const Eigen::Vector3d& p) {
   e[1] = std::max(e[1], float(p.x()));
   e[2] = std::min(e[2], float(p.y()));
   e[3] = std::max(e[3], float(p.y()));
+  column_zmax_[col] = std::max(column_zmax_[col], float(p.z()));
 }
 
 void OccupancyMap::blocked_extent(int ix, int iy, int iz, Eigen::Vector3d& centre,
@@ -102,6 +104,13 @@ void OccupancyMap::blocked_extent(int ix, int iy, int iz, Eigen::Vector3d& centr
   centre.y() = 0.5 * (double(e[2]) + e[3]);
   half.x() = 0.5 * (double(e[1]) - e[0]);
   half.y() = 0.5 * (double(e[3]) - e[2]);
+  // The column's top voxel ends where its highest surface point was seen (a table top 2 cm into a voxel
+  // is 3 cm lower than the voxel's top).
+  const double lo = centre.z() - r / 2, top = column_zmax_[col];
+  if (iz == column_top_[col] && top >= lo && top < lo + r) {
+    centre.z() = 0.5 * (lo + top);
+    half.z() = 0.5 * (top - lo);
+  }
 }
 
 int OccupancyMap::insert_depth(const cv::Mat& depth, const PinholeIntrinsics& k,
@@ -224,7 +233,7 @@ std::string OccupancyMap::why_blocked(const Eigen::Vector3d& p) const {
 }
 
 namespace {
-// The cells a box (inflated by `extra`) may touch, and the per-axis half width of a voxel projected on
+// The cells a box (grown by `extra`) may touch, and the per-axis half width of a voxel projected on
 // each box axis.
 struct BoxScan {
   Eigen::Vector3d lo, hi, cube;
@@ -239,16 +248,59 @@ BoxScan box_scan(const Eigen::Matrix3d& R, const Eigen::Vector3d& c, const Eigen
   b.cube = (r / 2) * R.cwiseAbs().colwise().sum().transpose();  // cube of edge r projected on axis i
   return b;
 }
+
+// Distance from a point to an axis-aligned rectangle (centre a, half extents e) in the plane.
+double point_rect(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& e) {
+  return ((p - a).cwiseAbs() - e).cwiseMax(0.0).norm();
+}
+
+// Euclidean distance from the oriented box to the axis-aligned box (centre a, half extents e); 0 when
+// they overlap. Exact when one of the box's axes is vertical (the body flies level in tricopter mode and
+// upright in horizontal mode: both are prisms over a rectangle, so the distance is the footprints'
+// distance and the height gap, in quadrature; the footprints' is the least of vertex-to-rectangle
+// distances, since two convex polygons apart are nearest at a vertex of one). Otherwise (mid-roll) a
+// lower bound: the axis-aligned box is replaced by its bounding box in the box's frame.
+double box_aabb_distance(const OrientedBox& box, const Eigen::Vector3d& a, const Eigen::Vector3d& e) {
+  const Eigen::Matrix3d& R = box.R;
+  int up = -1;
+  for (int i = 0; i < 3; ++i)
+    if (std::abs(R(2, i)) > 1 - 1e-9) up = i;
+  if (up < 0) {
+    const Eigen::Matrix3d Rt = R.transpose();
+    return ((Rt * (a - box.c)).cwiseAbs() - box.h - Rt.cwiseAbs() * e).cwiseMax(0.0).norm();
+  }
+  const int i = (up + 1) % 3, j = (up + 2) % 3;
+  const Eigen::Vector2d u = R.col(i).head<2>().normalized(), v = R.col(j).head<2>().normalized();
+  const double hu = box.h(i), hv = box.h(j);
+  const Eigen::Vector2d c = box.c.head<2>(), a2 = a.head<2>(), e2 = e.head<2>();
+  const double dz = std::max(0.0, std::abs(a.z() - box.c.z()) - box.h(up) - e.z());
+  // Separated in the plane? (the four axes of the two rectangles)
+  const Eigen::Vector2d d = a2 - c;
+  const bool apart = std::abs(d.x()) > e2.x() + hu * std::abs(u.x()) + hv * std::abs(v.x()) ||
+                     std::abs(d.y()) > e2.y() + hu * std::abs(u.y()) + hv * std::abs(v.y()) ||
+                     std::abs(d.dot(u)) > hu + e2.x() * std::abs(u.x()) + e2.y() * std::abs(u.y()) ||
+                     std::abs(d.dot(v)) > hv + e2.x() * std::abs(v.x()) + e2.y() * std::abs(v.y());
+  if (!apart) return dz;
+  double dxy = std::numeric_limits<double>::infinity();
+  for (int su = -1; su <= 1; su += 2)
+    for (int sv = -1; sv <= 1; sv += 2) {
+      // A corner of the box against the rectangle, a corner of the rectangle against the box.
+      dxy = std::min(dxy, point_rect(c + su * hu * u + sv * hv * v, a2, e2));
+      const Eigen::Vector2d q = a2 + Eigen::Vector2d(su * e2.x(), sv * e2.y()) - c;
+      dxy = std::min(dxy, point_rect({q.dot(u), q.dot(v)}, Eigen::Vector2d::Zero(), {hu, hv}));
+    }
+  return std::hypot(dxy, dz);
+}
 }  // namespace
 
-bool OccupancyMap::box_blocked(const OrientedBox& box, Eigen::Vector3d* where,
+bool OccupancyMap::box_blocked(const OrientedBox& box, double clearance, Eigen::Vector3d* where,
                                const OrientedBox* excuse) const {
   const Eigen::Vector3d& c = box.c;
   const Eigen::Matrix3d& R = box.R;
   const Eigen::Vector3d& h = box.h;
   const double r = cfg_.resolution_m;
-  const BoxScan b = box_scan(R, c, h, r, 0.0);
-  const Eigen::Vector3d lim = h + b.cube;
+  const BoxScan b = box_scan(R, c, h, r, clearance);
+  const Eigen::Vector3d lim = h.array() + clearance + b.cube.array();
   const Eigen::Matrix3d Rt = R.transpose();
   int x0, y0, z0, x1, y1, z1;
   grid_key(b.lo, x0, y0, z0);
@@ -262,12 +314,11 @@ bool OccupancyMap::box_blocked(const OrientedBox& box, Eigen::Vector3d* where,
         if (std::abs(l.x()) > lim.x() || std::abs(l.y()) > lim.y() || std::abs(l.z()) > lim.z()) continue;
         if (!blocked_idx(ix, iy, iz)) continue;
         if (excuse && excuse->contains(q)) continue;
-        // The blocked part of the voxel against the box: separated along a box axis or a world axis?
+        // The blocked part of the voxel, nearer than the clearance to the box?
         Eigen::Vector3d a, e;
         blocked_extent(ix, iy, iz, a, e);
-        const Eigen::Vector3d d = a - c;
-        if (((Rt * d).cwiseAbs() - h - Rt.cwiseAbs() * e).maxCoeff() > 0) continue;
-        if ((d.cwiseAbs() - e - R.cwiseAbs() * h).maxCoeff() > 0) continue;
+        const double d = box_aabb_distance(box, a, e);
+        if (clearance > 0 ? d >= clearance : d > 0) continue;
         if (where) *where = q;
         return true;
       }
@@ -295,7 +346,7 @@ double OccupancyMap::box_clearance(const OrientedBox& box, double search_m) cons
         if (e.norm() >= best || !blocked_idx(ix, iy, iz)) continue;
         Eigen::Vector3d a, ha;
         blocked_extent(ix, iy, iz, a, ha);
-        const double d = ((Rt * (a - c)).cwiseAbs() - h - Rt.cwiseAbs() * ha).cwiseMax(0.0).norm();
+        const double d = box_aabb_distance(box, a, ha);
         if (d >= best) continue;
         best = d;
         if (best <= 0) return 0;

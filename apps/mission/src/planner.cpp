@@ -111,7 +111,7 @@ OrientedBox Planner::body_box(const BodyPose& b, double inflate) const {
 }
 
 bool Planner::pose_free(const BodyPose& b, Eigen::Vector3d* voxel, const OrientedBox* excuse) const {
-  return !map_.box_blocked(body_box(b, cfg_.clearance_m), voxel, excuse);
+  return !map_.box_blocked(body_box(b, 0), cfg_.clearance_m, voxel, excuse);
 }
 
 double Planner::clearance(const BodyPose& b, double search_m) const {
@@ -192,9 +192,10 @@ std::vector<BodyPose> Planner::search(const BodyPose& a, const BodyPose& b, cons
   // RRT-Connect's goal tree empty until its budget runs out: then the states are checked at the clearance
   // itself (the smoothed trajectory is checked at the clearance again in any case).
   const double grown = cfg_.clearance_m + r / 2;
-  const double margin = map_.box_blocked(body_box(b, grown), nullptr, &excuse) ? cfg_.clearance_m : grown;
-  ss.setStateValidityChecker(
-      [&](const ob::State* s) { return !map_.box_blocked(body_box(to_pose(s), margin), nullptr, &excuse); });
+  const double margin = map_.box_blocked(body_box(b, 0), grown, nullptr, &excuse) ? cfg_.clearance_m : grown;
+  ss.setStateValidityChecker([&](const ob::State* s) {
+    return !map_.box_blocked(body_box(to_pose(s), 0), margin, nullptr, &excuse);
+  });
   ss.getSpaceInformation()->setStateValidityCheckingResolution(r / space->getMaximumExtent());
   ob::ScopedState<> start(space), goal(space);
   auto set = [](ob::ScopedState<>& st, const BodyPose& p) {

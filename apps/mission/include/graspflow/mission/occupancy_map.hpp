@@ -22,15 +22,16 @@
 //   - outside `bounds`: blocked below `unknown_below_z_m`, free above.
 // Where a blocked voxel lies: each column (x, y) keeps the horizontal extent of the surface points that
 // ended in it above the floor (every `column_step`-th pixel and every ray). A blocked voxel of a column
-// with such points, seen occupied or unknown under them, occupies only that extent in x and y (its whole
-// height in z); any other blocked voxel occupies its whole cube. Without this a surface would count up to
-// a voxel (5 cm) nearer the body than it is, on top of the clearance.
+// with such points, seen occupied or unknown under them, occupies only that extent in x and y, and the
+// column's top voxel only up to the highest of them; any other blocked voxel occupies its whole cube.
+// Without this a surface would count up to a voxel (5 cm) nearer the body than it is, on top of the
+// clearance (beside a shelf, and above a table top or a can standing on the floor).
 // A down-looking camera never sees the space beside itself (its view cone is narrower than the body near
 // the camera); the column rule is what lets the drone descend into space it has seen from above.
 //
 //   OccupancyMap map({.resolution_m = 0.05, .bounds_min = {-3, -3, -0.2}, .bounds_max = {3, 3, 2.5}});
 //   map.insert_depth(depth, intrinsics, T_world_camera_estimate);
-//   bool hit = map.box_blocked(centre, R, half_extents);
+//   bool hit = map.box_blocked({centre, R, half_extents}, 0.10);  // nearer than 0.10 m to anything?
 #pragma once
 
 #include <Eigen/Geometry>
@@ -96,9 +97,11 @@ class OccupancyMap {
   // Why the voxel containing p is blocked, in words ("seen occupied", "unknown, its column never seen",
   // "unknown, under something seen at z 0.62"); for refusal reasons.
   std::string why_blocked(const Eigen::Vector3d& p) const;
-  // Does any blocked voxel overlap the box? Voxels whose centre lies inside `excuse` are ignored. On a
-  // hit, `where` receives the centre of the first blocked voxel found.
-  bool box_blocked(const OrientedBox& box, Eigen::Vector3d* where = nullptr,
+  // Does any blocked voxel overlap the box, or come nearer to it than `clearance` (Euclidean: the box
+  // grown by a ball, so its corners are rounded, as an error of the body's position is)? Voxels whose
+  // centre lies inside `excuse` are ignored. On a hit, `where` receives the centre of the first blocked
+  // voxel found.
+  bool box_blocked(const OrientedBox& box, double clearance = 0, Eigen::Vector3d* where = nullptr,
                    const OrientedBox* excuse = nullptr) const;
   // Distance from the box to the nearest blocked voxel, searched up to `search_m` beyond the box
   // (returns search_m when none is nearer; 0 when one overlaps).
@@ -125,6 +128,7 @@ class OccupancyMap {
   std::vector<int16_t> column_low_;  // per (ix, iy): lowest iz seen (free or occupied); nz_ = none
   // per (ix, iy): x min, x max, y min, y max of the surface points above the floor (min > max: none)
   std::vector<float> column_ext_;
+  std::vector<float> column_zmax_;  // per (ix, iy): highest z of those points (-inf: none)
   void note_hit(std::size_t col, const Eigen::Vector3d& p);
   // The part of voxel (ix, iy, iz) that is blocked: centre and half extents (world axes).
   void blocked_extent(int ix, int iy, int iz, Eigen::Vector3d& centre, Eigen::Vector3d& half) const;
