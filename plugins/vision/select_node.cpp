@@ -23,7 +23,7 @@ namespace {
 
 class SelectNode final : public Stage {
  public:
-  enum In { kBlobs, kCylinders, kCamera, kTarget, kPose };
+  enum In { kBlobs, kCylinders, kCamera, kTarget, kPose, kPoints };
   enum Out { kBlobsOut, kIndex, kCylinder, kRejected };
   static Contract contract() {
     Contract c{"select",
@@ -39,6 +39,10 @@ class SelectNode final : public Stage {
             "blob nearest its projection wins instead (needs camera; absent, invalid or behind: the centre)",
             true);
     c.input("pose", "pose", "T_world_camera for target (absent: the camera frame is the world)", true);
+    c.input("points", "list<point>",
+            "nearest_center with target: one 3-D point per blob (a map of centroid over the blobs); the "
+            "blob whose point is nearest the target wins (a blob behind the object projects as near)",
+            true);
     c.output("blobs", "blobs", "the winner alone (blob_index 0 downstream); empty with the reason if none");
     c.output("index", "int", "the winner's index in the candidate list, -1 = none");
     c.output("cylinder", "cylinder", "the winner's fit (valid = false with a reason without one)");
@@ -68,7 +72,24 @@ class SelectNode final : public Stage {
         if (q.z() > 0) pp = {cam.fx * q.x() / q.z() + cam.cx, cam.fy * q.y() / q.z() + cam.cy};
       }
     }
-    const Selection s = select_candidate(blobs, fits, cfg_, ctx.has(kCamera) ? &pp : nullptr);
+    // 3-D candidates: the target (world frame) against each blob's point.
+    std::vector<CandidatePoint> pts;
+    const bool target = ctx.has(kTarget) && ctx.input<WorldPoint>(kTarget).valid;
+    if (target && ctx.has(kPoints)) {
+      const PacketList& l = ctx.input<PacketList>(kPoints);
+      pts.resize(l.size());
+      for (std::size_t i = 0; i < l.size(); ++i) {
+        if (!l.ok(i)) {
+          pts[i].error = l.errors[i];
+          continue;
+        }
+        const WorldPoint& w = l.get<WorldPoint>(i);
+        pts[i] = {w.valid, w.p, w.reason};
+      }
+    }
+    const Eigen::Vector3d tp = target ? ctx.input<WorldPoint>(kTarget).p : Eigen::Vector3d::Zero();
+    const Selection s = select_candidate(blobs, fits, cfg_, ctx.has(kCamera) ? &pp : nullptr,
+                                         pts.empty() ? nullptr : &pts, target ? &tp : nullptr);
     Blobs won{{}, s.reason, blobs.image_size};
     Cylinder cyl;
     cyl.reason = fits.empty() ? "no cylinders connected to select" : s.reason;

@@ -184,3 +184,37 @@ TEST(ShippedGraphs, SideForwardTakesTheCylinderAtTheTarget) {
   // is 0.25 m off the optical axis, `near_edge` 0.35 m).
   EXPECT_EQ(objs[nearest(centroid_with(nullptr))].id, "past_d_max");
 }
+
+// A cylinder standing 0.23 m behind the target and 6 cm aside shows a sliver beside it, whose centre
+// projects nearer to an estimate of the target that is 4 cm off towards it (a track's error) than the
+// target's own blob does; the forward view compares the blobs' centroids with the target in 3-D and takes
+// the target (it took the sliver by its projection, and the mission refused the target for the sliver's
+// fit).
+TEST(ShippedGraphs, SideForwardTakesTheTargetNotTheCylinderBehindIt) {
+  gf::sim::World w = gf::sim::builtin_world("shelf");
+  w.objects.resize(2);
+  w.objects[0].id = "front";
+  w.objects[0].position = {1.82, 0.0, 0.90};
+  w.objects[1].id = "behind";
+  w.objects[1].position = {2.05, 0.06, 0.90};
+  gf::sim::Simulator sim(w, 1);
+  gf::Graph g = gf::testing::load_graph("graphs/side_forward.json");
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();  // camera at (1.0, 0, 0.9) looking along +x
+  T.linear().col(0) = -Eigen::Vector3d::UnitY();
+  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
+  T.linear().col(2) = Eigen::Vector3d::UnitX();
+  T.translation() = Eigen::Vector3d(1.0, 0.0, 0.9);
+  const gf::sim::Frame f = sim.render(T, 1'000'000'000);
+  auto in = gf::testing::graph_inputs(f, sim.camera());
+  in["pose"] = gf::Packet::make(gf::Pose{T}, f.rgb_ts_ns);
+  const Eigen::Vector3d estimate = w.objects[0].position + Eigen::Vector3d(0, 0.04, 0);
+  in["target"] = gf::Packet::make(gf::WorldPoint{estimate, true, 1, ""}, f.rgb_ts_ns);
+  const gf::Frame out = g.run(in, f.rgb_ts_ns);
+  const auto& c = out.output("centroid").get<gf::WorldPoint>();
+  ASSERT_TRUE(c.valid) << c.reason;
+  EXPECT_LT((c.p - w.objects[0].position).head<2>().norm(), w.objects[0].radius + 0.01)
+      << "took the centroid at " << c.p.transpose();
+  const auto& cyl = out.output("cylinder").get<gf::Cylinder>();
+  EXPECT_TRUE(cyl.valid) << cyl.reason;
+  EXPECT_NEAR(cyl.radius_m, 0.04, 0.006);
+}

@@ -249,10 +249,11 @@ TEST(MissionSide, ARedBallAtAShelfEdgeIsNeverGrasped) {
 }
 
 // Seen from the approach side, a red ball at a shelf edge stands in front of a red cylinder on the next
-// shelf (world 171 of the campaign's seed 1, where this was found): the forward view fits the cylinder
-// behind, which is another track, so the ball is refused for it and the cylinder is processed once, later,
-// as itself. Before the forward view's gate check the ball's track was closed with the cylinder's plan and
-// the cylinder was grasped as a revisit.
+// shelf (world 171 of the campaign's seed 1, where this was found): the forward view takes the ball (its
+// centroid is the one nearest the track), fits it as a sphere and refuses it; the cylinder is processed
+// once, later, as itself. Before the forward view's gate check the ball's track was closed with the
+// cylinder's plan and the cylinder was grasped as a revisit; before the 3-D choice the ball was refused
+// for the cylinder behind it ("... is not track ...").
 TEST(MissionSide, ACylinderBehindTheObjectIsNotTakenForIt) {
   const gf::sim::World w = gf::sim::generate_world(/*seed=*/1, 171);
   MissionConfig cfg;
@@ -262,22 +263,23 @@ TEST(MissionSide, ACylinderBehindTheObjectIsNotTakenForIt) {
   const ObjectReport* ball = find(r, "red_sphere_0");
   ASSERT_NE(ball, nullptr);
   EXPECT_FALSE(ball->grasped);
-  EXPECT_NE(ball->reason.find("is not track"), std::string::npos) << ball->reason;
+  EXPECT_NE(ball->reason.find("a sphere, not a cylinder"), std::string::npos) << ball->reason;
   const ObjectReport* can = find(r, "edge_0");
   ASSERT_NE(can, nullptr);
   EXPECT_TRUE(can->grasped) << can->reason;
 }
 
-// Rolled 90 degrees the body reaches 0.35 m up and down: at the approach pose of a low shelf it meets what
-// lies on the floor beside it (world 78 of the campaign's seed 1). The descent then takes the nearest free
-// pose that still holds the object in view (here 0.1 m higher) and the object is grasped; before, it was
-// refused with "no safe descent to the object".
+// Rolled 90 degrees the body reaches 0.35 m up and down: at the approach pose of a tall shelf it meets the
+// top of the lower shelf beside it (world 6 of the campaign's seed 1: two shelves 0.5 m apart, 1.27 and
+// 0.97 m high). The descent then takes the nearest free pose that still holds the object in view (here
+// 0.1 m higher) and the object is grasped; before, it was refused with "no safe descent to the object".
+// (World 78, where this was found, descends directly since the map's top voxels end at the points seen.)
 TEST(MissionSide, ABlockedDescentTakesTheNearestFreePose) {
-  const gf::sim::World w = gf::sim::generate_world(/*seed=*/1, 78);
+  const gf::sim::World w = gf::sim::generate_world(/*seed=*/1, 6);
   MissionConfig cfg;
   MissionReport r = Mission(w, cfg, *env().per).run();
   EXPECT_EQ(r.collisions, 0);
-  const ObjectReport* can = find(r, "edge_0");
+  const ObjectReport* can = find(r, "edge_1");
   ASSERT_NE(can, nullptr);
   EXPECT_TRUE(can->grasped) << can->reason;
   bool moved = false;

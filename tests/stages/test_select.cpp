@@ -63,6 +63,34 @@ TEST(Select, NearestCenterUsesThePrincipalPointOrTheImageCentre) {
 
 // best_fit: the fit closest to a cylinder of the expected radius wins; a refused fit never does, whatever
 // the policy, and its reason is passed on.
+// With a target and one 3-D point per blob, nearest_center compares the points with the target: the
+// blob whose point is nearest wins whatever the projections, a blob without a point is barred with its
+// reason, and without any point (or without a target) the image rule holds.
+TEST(Select, NearestCenterInThreeDimensionsWithATarget) {
+  SelectConfig cfg;
+  cfg.policy = SelectPolicy::NearestCenter;
+  const Blobs b = three();  // blob 1 sits at the image centre
+  const Eigen::Vector3d target(1.0, 0.0, 0.9);
+  std::vector<CandidatePoint> pts{{true, {1.02, 0.01, 0.9}, ""},
+                                  {true, {1.25, 0.05, 0.9}, ""},
+                                  {false, {}, "too few depth points: 3 < min_points 20"}};
+  const cv::Point2d pp(320, 240);
+  Selection s = select_candidate(b, {}, cfg, &pp, &pts, &target);
+  EXPECT_EQ(s.index, 0);
+  ASSERT_EQ(s.rejected.items.size(), 2u);
+  EXPECT_NE(s.rejected.items[0].reason.find("m from the target >"), std::string::npos)
+      << s.rejected.items[0].reason;
+  EXPECT_NE(s.rejected.items[1].reason.find("no 3-D point to compare with the target: too few depth"),
+            std::string::npos)
+      << s.rejected.items[1].reason;
+  // No point at all, or no target: the blob nearest the principal point.
+  for (auto& q : pts) q.valid = false;
+  EXPECT_EQ(select_candidate(b, {}, cfg, &pp, &pts, &target).index, 1);
+  EXPECT_EQ(select_candidate(b, {}, cfg, &pp, nullptr, &target).index, 1);
+  pts.resize(2);
+  EXPECT_THROW(select_candidate(b, {}, cfg, &pp, &pts, &target), std::invalid_argument);
+}
+
 TEST(Select, BestFitAndRefusedFits) {
   const Cylinder a = fit(0.09, 0.9, 160), b = fit(0.041, 0.8, 150), c = fit(0.04, 0.9, 20, false);
   const std::vector<CandidateFit> fits{{&a, ""}, {&b, ""}, {&c, ""}};

@@ -45,16 +45,24 @@ double fit_score(const Cylinder& c, const SelectConfig& cfg) {
 }
 
 Selection select_candidate(const Blobs& blobs, const std::vector<CandidateFit>& fits, const SelectConfig& cfg,
-                           const cv::Point2d* image_center) {
+                           const cv::Point2d* image_center, const std::vector<CandidatePoint>* points,
+                           const Eigen::Vector3d* target) {
   const std::size_t n = blobs.items.size();
   if (!fits.empty() && fits.size() != n)
     throw std::invalid_argument("select: " + std::to_string(fits.size()) + " fits for " + std::to_string(n) +
                                 " blobs (one fit per blob expected)");
+  if (points && target && points->size() != n)
+    throw std::invalid_argument("select: " + std::to_string(points->size()) + " points for " +
+                                std::to_string(n) + " blobs (one point per blob expected)");
+  // nearest_center in 3-D: a target and at least one candidate with a point.
+  bool in3d = false;
+  if (cfg.policy == SelectPolicy::NearestCenter && points && target)
+    for (const auto& q : *points) in3d = in3d || q.valid;
   if (cfg.policy == SelectPolicy::BestFit && fits.empty())
     throw std::invalid_argument(
         "select: policy best_fit needs one cylinder fit per blob (connect cylinders)");
   cv::Point2d centre;
-  if (cfg.policy == SelectPolicy::NearestCenter) {
+  if (cfg.policy == SelectPolicy::NearestCenter && !in3d) {
     if (image_center) {
       centre = *image_center;
     } else if (blobs.image_size.area() > 0) {
@@ -88,7 +96,13 @@ Selection select_candidate(const Blobs& blobs, const std::vector<CandidateFit>& 
         score[i] = b.area_px;
         break;
       case SelectPolicy::NearestCenter:
-        score[i] = -cv::norm(b.center - centre);
+        if (!in3d) {
+          score[i] = -cv::norm(b.center - centre);
+        } else if ((*points)[i].valid) {
+          score[i] = -((*points)[i].p - *target).norm();
+        } else {
+          barred[i] = "no 3-D point to compare with the target: " + (*points)[i].error;
+        }
         break;
       case SelectPolicy::BestFit:
         score[i] = fit_score(*fits[i].fit, cfg);
@@ -121,7 +135,8 @@ Selection select_candidate(const Blobs& blobs, const std::vector<CandidateFit>& 
           r.reason = fmt("area %.0f px < %.0f px", score[i], w) + of;
           break;
         case SelectPolicy::NearestCenter:
-          r.reason = fmt("centre %.1f px from the image centre > %.1f px", -score[i], -w) + of;
+          r.reason = in3d ? fmt("%.3f m from the target > %.3f m", -score[i], -w) + of
+                          : fmt("centre %.1f px from the image centre > %.1f px", -score[i], -w) + of;
           break;
         case SelectPolicy::BestFit: {
           const Cylinder& c = *fits[i].fit;

@@ -5,7 +5,11 @@
 // win under any policy ("fit refused: <its reason>"). Policies:
 //   largest         the largest area_px;
 //   nearest_center  the blob centre nearest the image centre (the camera's principal point when given, else
-//                   the centre of blobs.image_size): the object a camera was pointed at;
+//                   the centre of blobs.image_size): the object a camera was pointed at; with a target
+//                   (where the object is expected, in the frame of `points`) and one 3-D point per blob
+//                   (their centroids), the blob whose point is nearest the target: a blob just behind
+//                   the object or beside it in depth projects as near the centre as the object itself;
+//                   a blob without a point cannot win then (unless no blob has one: the image rule);
 //   best_fit        needs fits: the highest score = inlier_ratio x min(1, arc_deg / full_arc_deg) x
 //                   exp(-(radius - expected_radius_m)^2 / (2 radius_tolerance_m^2)), i.e. the candidate
 //                   that is most surely a cylinder of the expected size.
@@ -52,8 +56,17 @@ struct Selection {
 // `fits` is empty (no fits) or holds one entry per blob (else std::invalid_argument). `image_center` is
 // used by nearest_center; pass the principal point, or nullptr to use blobs.image_size (an unknown size
 // with nearest_center is std::invalid_argument).
+// `points`, when given with `target`, holds one entry per blob (else std::invalid_argument): its 3-D
+// point, or none with the reason it has none.
+struct CandidatePoint {
+  bool valid = false;
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  std::string error;
+};
 Selection select_candidate(const Blobs& blobs, const std::vector<CandidateFit>& fits, const SelectConfig& cfg,
-                           const cv::Point2d* image_center = nullptr);
+                           const cv::Point2d* image_center = nullptr,
+                           const std::vector<CandidatePoint>* points = nullptr,
+                           const Eigen::Vector3d* target = nullptr);
 
 // The best_fit score of one fit (0 when it is not valid).
 double fit_score(const Cylinder& c, const SelectConfig& cfg);
