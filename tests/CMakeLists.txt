@@ -35,6 +35,11 @@ function(graspflow_bench name)
 endfunction()
 
 foreach(area core stages plugins io sim integration accuracy mission fuzz bench install)
+  # tests/bench holds only benchmarks: the sanitizer presets (GRASPFLOW_BUILD_BENCH OFF) skip it, as
+  # sim/ and mission/ skip theirs.
+  if(area STREQUAL "bench" AND NOT GRASPFLOW_BUILD_BENCH)
+    continue()
+  endif()
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()
