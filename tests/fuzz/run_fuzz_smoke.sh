@@ -56,14 +56,7 @@ want() { [ -z "$only" ] || [ "$only" = "$1" ]; }
 want fuzz_tum_index && run fuzz_tum_index 4096 "" "$src/tests/fuzz/corpus/tum_index" "$data/tum_depth_txt_sample"
 want fuzz_world && run fuzz_world 4096 world.dict "$src/tests/fuzz/corpus/world" "$src/examples/worlds"
 want fuzz_camera && run fuzz_camera 2048 camera.dict "$src/tests/fuzz/corpus/camera"
-# fuzz_pcd still finds crashes inside PCL's own PCDReader::read (a SEGV on tests/fuzz/crashes/
-# pcd_pcl_read_segv.pcd, after our header checks passed): open, so it runs only when asked for
-# (GF_FUZZ_ONLY=fuzz_pcd make fuzz, or GF_FUZZ_PCD=1), never silently in the suite.
-if [ "$only" = fuzz_pcd ] || [ -n "${GF_FUZZ_PCD:-}" ]; then
-  run fuzz_pcd 4096 "" "$src/tests/fuzz/corpus/pcd"
-else
-  echo "fuzz_smoke: fuzz_pcd not run (known open crash in PCL's reader: tests/fuzz/crashes/; GF_FUZZ_PCD=1 runs it)"
-fi
+want fuzz_pcd && run fuzz_pcd 4096 "" "$src/tests/fuzz/corpus/pcd"
 want fuzz_image && run fuzz_image 4096 "" "$src/tests/fuzz/corpus/image"
 if want fuzz_graph; then
   if [ -n "$plugins" ] && [ -d "$plugins" ]; then

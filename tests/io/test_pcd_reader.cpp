@@ -152,6 +152,92 @@ TEST(PcdReader, HeaderSizesAreCheckedAgainstTheFileSize) {
   }
 }
 
+// PCL's header parser matches keywords by prefix, in any order, reads header lines past DATA until a line
+// that is not one, and ends the header at a blank line that is not empty. fuzz_pcd's SEGVs inside
+// pcl::PCDReader::read: `COLUMNS179514` right after `DATA ascii` is a FIELDS line with no fields to PCL
+// (corpus/pcd/columns_after_data.pcd); a first line of only `\r` ends PCL's header before any field
+// (corpus/pcd/blank_line_ends_header.pcd). Such headers are refused before PCL sees them, naming the file,
+// the line and the keyword.
+TEST(PcdReader, HeaderLinesPclWouldReadDifferentlyAreRefused) {
+  const std::string corpus = GF_SOURCE_DIR "/tests/fuzz/corpus/pcd/";
+  try {
+    read_pcd(corpus + "columns_after_data.pcd");
+    FAIL() << "a header line after DATA accepted";
+  } catch (const PcdError& e) {
+    EXPECT_EQ(e.reason, "unreadable pcd");
+    EXPECT_EQ(
+        std::string(e.what()),
+        corpus +
+            "columns_after_data.pcd: not a readable PCD file: line 11 after DATA ('COLUMNS179514') is a "
+            "COLUMNS (FIELDS) header line to PCL's reader (it matches keywords by prefix and reads "
+            "header lines past DATA), which would redefine the cloud after this check");
+  }
+  try {
+    read_pcd(corpus + "blank_line_ends_header.pcd");
+    FAIL() << "a header after a blank line accepted";
+  } catch (const PcdError& e) {
+    EXPECT_EQ(e.reason, "unreadable pcd");
+    EXPECT_EQ(std::string(e.what()),
+              corpus +
+                  "blank_line_ends_header.pcd: not a readable PCD file: line 1 is blank "
+                  "but not empty (PCL's reader ends the header there, before DATA)");
+  }
+  // The same on a sound 5x5 cloud: each line PCL takes for header after DATA is refused; a comment or an
+  // empty line after DATA is skipped by PCL too, and the points that follow read.
+  const std::string head =
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 5\nHEIGHT 5\nPOINTS 25\nDATA "
+      "ascii\n";
+  std::string points;
+  for (int r = 0; r < 5; ++r)
+    for (int c = 0; c < 5; ++c)
+      points += std::to_string(0.01 * (c - 2)) + " " + std::to_string(0.01 * (r - 2)) + " 1\n";
+  gf::io::test::TempDir d("pcd_after_data");
+  gf::io::test::write_text(d / "ok.pcd", head + "# a comment\n\n" + points);
+  EXPECT_EQ(read_pcd(d / "ok.pcd").depth.rows, 5);
+  for (const char* line : {"COLUMNS179514\n", "FIELDSx y\n", "SIZE 8 8 8\n", "# c\nCOUNT 2 2 2\n",
+                           "POINTS 1\n", "DATA binary\n", "  WIDTH 1\n"}) {
+    SCOPED_TRACE(line);
+    gf::io::test::write_text(d / "after.pcd", head + line + points);
+    try {
+      read_pcd(d / "after.pcd");
+      ADD_FAILURE() << "accepted";
+    } catch (const PcdError& e) {
+      EXPECT_EQ(e.reason, "unreadable pcd");
+      const std::string m = e.what();
+      EXPECT_EQ(m.rfind(d / "after.pcd" + std::string(": "), 0), 0u) << m;
+      EXPECT_NE(m.find("after DATA"), std::string::npos) << m;
+    }
+  }
+  // Before DATA: each keyword once, in the PCD order (a SIZE after COUNT drops the counts from PCL's
+  // offsets), no blank line that is not empty, 7 numbers in VIEWPOINT, printable ASCII only.
+  const std::pair<const char*, const char*> bad[] = {
+      {"FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 2 2 2\nSIZE 4 4 4\nWIDTH 5\nHEIGHT 5\nPOINTS 25\nDATA "
+       "ascii\n",
+       "header field SIZE (line 5) after COUNT"},
+      {"FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 5\nWIDTH 5\nHEIGHT 5\nPOINTS 25\nDATA ascii\n",
+       "header field WIDTH (line 5) given twice"},
+      {"FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 5\nHEIGHT 5\nPOINTS 25\nCOUNT 1 1 1\nDATA ascii\n",
+       "header field COUNT (line 7) after POINTS"},
+      {"FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\n \r\nWIDTH 5\nHEIGHT 5\nPOINTS 25\nDATA ascii\n",
+       "line 4 is blank but not empty"},
+      {"FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 5\nHEIGHT 5\nVIEWPOINT 0 0 0 1 0 0\nPOINTS 25\nDATA "
+       "ascii\n",
+       "bad VIEWPOINT line"},
+      {"FIELDS x y\vz\nSIZE 4 4 4\nTYPE F F F\nWIDTH 5\nHEIGHT 5\nPOINTS 25\nDATA ascii\n",
+       "header field FIELDS (line 1) holds byte 0x0b, not printable ASCII"}};
+  for (const auto& [h, msg] : bad) {
+    SCOPED_TRACE(h);
+    gf::io::test::write_text(d / "order.pcd", h + points);
+    try {
+      read_pcd(d / "order.pcd");
+      ADD_FAILURE() << "accepted";
+    } catch (const PcdError& e) {
+      EXPECT_EQ(e.reason, "unreadable pcd");
+      EXPECT_NE(std::string(e.what()).find(msg), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(PcdReader, StampFromFileName) {
   EXPECT_EQ(stamp_from_filename("/x/1305031102.175304.pcd"), 1305031102175304000LL);
   EXPECT_EQ(stamp_from_filename("frame_12.5.pcd"), 12'500'000'000LL);

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -48,6 +49,12 @@ float read_float(const uint8_t* p, const pcl::PCLPointField& f) {
 // > 0, a DATA line, and a body that can hold POINTS points: binary POINTS x point size bytes, ascii at least
 // two characters per value, binary_compressed a compressed block inside the file that LZF can expand to the
 // point data (LZF expands at most ~100x). Nothing is allocated from the header before these checks.
+// PCL's header parser also matches keywords by prefix (`COLUMNS179514` is a FIELDS line to it), takes them in
+// any order and any number of times, and reads on past DATA until the first line that is not a keyword: a
+// SIZE after COUNT drops the counts from the offsets, and a header line after DATA redefines the cloud after
+// this check (fuzz_pcd: `COLUMNS179514` after `DATA ascii` left PCL with no fields, and its reader crashed).
+// So each keyword comes at most once and in the PCD order, and the line after DATA must not read as a header
+// line to PCL (read_pcd hands the file to PCL only when it sees the header checked here).
 // Returns "" when the header is sound, else what is wrong. Sets `height`.
 std::string check_pcd_header(const std::string& file, long& height) {
   std::ifstream f(file, std::ios::binary);
@@ -60,12 +67,40 @@ std::string check_pcd_header(const std::string& file, long& height) {
   long width = -1, points = -1;
   height = 1;
   std::string data;
+  static const char* const kOrder[] = {"VERSION", "FIELDS", "SIZE",      "TYPE",   "COUNT",
+                                       "WIDTH",   "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
+  const std::string order = "VERSION, FIELDS, SIZE, TYPE, COUNT, WIDTH, HEIGHT, VIEWPOINT, POINTS, DATA";
+  int last = -1, lineno = 0;
   for (int n = 0; n < 64 && data.empty() && std::getline(f, line); ++n) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
+    ++lineno;
+    // As PCL: only an empty line is skipped, a first word starting with `#` is a comment, and any other line
+    // that is not a keyword line ends the header (a line of only `\r` or spaces too: fuzz_pcd).
+    if (line.empty()) continue;
     std::istringstream ls(line);
     std::string key;
     ls >> key;
+    if (key.rfind('#', 0) == 0) continue;
+    if (key.empty())
+      return "line " + std::to_string(lineno) +
+             " is blank but not empty (PCL's reader ends the header there, before DATA)";
+    // PCL splits a header line at spaces, tabs and \r for the count of values and reads the values with
+    // >> (which also splits at \v, \f and stops at a byte it cannot parse): printable ASCII keeps both the
+    // same.
+    for (const char ch : line)
+      if (!((ch >= 0x20 && ch < 0x7f) || ch == '\t' || ch == '\r')) {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "0x%02x", unsigned(static_cast<unsigned char>(ch)));
+        return "header field " + key.substr(0, 20) + " (line " + std::to_string(lineno) + ") holds byte " +
+               hex + ", not printable ASCII";
+      }
+    const auto at = std::find(std::begin(kOrder), std::end(kOrder), key);
+    if (at == std::end(kOrder)) return "not a PCD header (line '" + line.substr(0, 40) + "')";
+    const int rank = int(at - std::begin(kOrder));
+    if (rank <= last)
+      return "header field " + key + " (line " + std::to_string(lineno) + ") " +
+             (rank == last ? std::string("given twice") : "after " + std::string(kOrder[last])) +
+             "; a PCD header lists " + order + " in this order, each at most once";
+    last = rank;
     std::vector<std::string> vals;
     for (std::string v; ls >> v;) vals.push_back(v);
     auto number = [&](long& out) {
@@ -74,7 +109,17 @@ std::string check_pcd_header(const std::string& file, long& height) {
       out = std::strtol(vals[0].c_str(), &end, 10);
       return end && *end == 0 && out >= 0 && out < (1L << 31);
     };
-    if (key == "VERSION" || key == "VIEWPOINT") continue;
+    if (key == "VERSION") continue;
+    if (key == "VIEWPOINT") {  // PCL reads 7 floats with >> and keeps whatever it got
+      bool ok = vals.size() == 7;
+      for (const auto& v : vals) {
+        char* end = nullptr;
+        std::strtod(v.c_str(), &end);
+        ok = ok && end != v.c_str() && *end == 0;
+      }
+      if (!ok) return "bad VIEWPOINT line (7 numbers: tx ty tz qw qx qy qz)";
+      continue;
+    }
     if (key == "FIELDS")
       fields = vals.size();
     else if (key == "SIZE")
@@ -89,11 +134,10 @@ std::string check_pcd_header(const std::string& file, long& height) {
       if (!number(height)) return "bad HEIGHT line";
     } else if (key == "POINTS") {
       if (!number(points)) return "bad POINTS line";
-    } else if (key == "DATA") {
+    } else {  // DATA
       if (vals.size() != 1) return "bad DATA line";
       data = vals[0];
-    } else
-      return "not a PCD header (line '" + line.substr(0, 40) + "')";
+    }
   }
   if (data.empty()) return "no DATA line in the header";
   if (fields == 0 || sizes.size() != fields || types.size() != fields)
@@ -119,6 +163,27 @@ std::string check_pcd_header(const std::string& file, long& height) {
   }
   const std::streamoff body_at = f.tellg();
   if (body_at < 0) return "the header is not followed by point data";
+  // What PCL's header parser reads after DATA: empty lines and lines whose first word starts with `#` are
+  // skipped, a line whose first word starts with a keyword is parsed as header, anything else ends the
+  // header.
+  for (std::string next; std::getline(f, next);) {
+    ++lineno;
+    if (next.empty()) continue;
+    std::istringstream ls(next);
+    std::string word;
+    ls >> word;
+    if (word.rfind('#', 0) == 0) continue;
+    for (const char* k : {"VERSION", "FIELDS", "COLUMNS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT",
+                          "VIEWPOINT", "POINTS", "DATA"})
+      if (word.rfind(k, 0) == 0)
+        return "line " + std::to_string(lineno) + " after DATA ('" + next.substr(0, 40) + "') is a " + k +
+               (std::string(k) == "COLUMNS" ? " (FIELDS)" : "") +
+               " header line to PCL's reader (it matches keywords by prefix and reads header lines past "
+               "DATA), which would redefine the cloud after this check";
+    break;
+  }
+  f.clear();
+  f.seekg(body_at);
   const uint64_t body = file_size - std::min<uint64_t>(file_size, uint64_t(body_at));
   const uint64_t n = uint64_t(points);  // < 2^31, point_bytes < 2^27: no overflow
   const std::string claims = "the header claims " + std::to_string(points) + " points (" +
