@@ -164,7 +164,8 @@ TEST(ShippedGraphs, SideForwardTakesTheCylinderAtTheTarget) {
   auto centroid_with = [&](const gf::sim::Object* target) {
     auto i = in;
     if (target) i["target"] = gf::Packet::make(gf::WorldPoint{target->position, true, 1, ""}, f.rgb_ts_ns);
-    const auto& c = g.run(i, f.rgb_ts_ns).output("centroid").get<gf::WorldPoint>();
+    const gf::WorldPoint c =
+        g.run(i, f.rgb_ts_ns).output("centroid").get<gf::WorldPoint>();  // a copy: the Frame is a temporary
     EXPECT_TRUE(c.valid) << c.reason;
     return c.p;
   };
