@@ -137,6 +137,7 @@ TEST(Soak, TwoThreadsEqualOneThreadWithFlatMemoryAndNoFrameLost) {
                                       {"rss_peak_mb", peak},
                                       {"rss_end_mb", two.rss.back()},
                                       {"rss_growth_mb", growth},
+                                      {"rss_every_50_frames_mb", two.rss},
                                       {"sanitized", bool(GF_SANITIZED)}});
   if (!GF_SANITIZED) {
     EXPECT_LE(growth, 5.0) << "resident memory grows with the stream";
