@@ -17,9 +17,12 @@ PREFIX   ?= /usr/local
 JOBS     ?= $(shell nproc)
 PRESET_FLAGS ?= -DCMAKE_BUILD_TYPE=Release
 # ccache (a Debian package the deps step installs) keeps rebuilds and fresh clones on this machine fast;
-# CCACHE_BASEDIR makes its hits independent of where the clone lives.
+# CCACHE_BASEDIR makes its hits independent of where the clone lives; CCACHE_NOHASHDIR too for the builds with
+# debug info (the asan and tsan presets' -g1, the fuzzers' -gline-tables-only), whose hash otherwise holds the
+# build folder, so a fresh clone elsewhere rebuilt them from scratch (their reports name sources relatively).
 LAUNCHER := -DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache
 export CCACHE_BASEDIR := $(CURDIR)
+export CCACHE_NOHASHDIR := 1
 
 DEB_PACKAGES := build-essential cmake ninja-build pkg-config git \
   libopencv-dev libpcl-dev libeigen3-dev libtbb-dev nlohmann-json3-dev libcli11-dev \
