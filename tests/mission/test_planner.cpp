@@ -31,6 +31,10 @@ OccupancyMapConfig room_config() {
 
 PlannerConfig planner_config(const DroneModel& m) {
   PlannerConfig p = Planner::for_model(m, {-0.6, -2.0, 0.1}, {2.6, 2.0, 2.0});
+  // The iteration count decides a plan; the 2 s wall-time cap only guards a flight. Here it made the tests
+  // depend on the machine: under ASan on the loaded 2-core machine it stopped RRT-Connect after 16 of 3000
+  // iterations ("no path found in 16 RRT-Connect iterations"). A cap no run reaches keeps the tests counted.
+  p.plan_time_s = 600;
   return p;
 }
 
