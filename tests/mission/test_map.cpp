@@ -209,6 +209,38 @@ TEST(OccupancyMap, ASurfaceCountsWhereItWasSeenNotAtItsVoxel) {
   EXPECT_TRUE(map.box_blocked(b));
 }
 
+// A face seen head-on from 100 frames, one of them inserted with its pose 3 cm off towards the camera:
+// that frame's hits (1 % of the column's) do not move the face, so a box 2 cm before it is free and 2 cm
+// clear (to the 1 cm bin the face's points fall in); when 15 of 100 frames put it 3 cm nearer, it is there
+// (the tail rule leaves out 2 % of the points on each side).
+TEST(OccupancyMap, AFewFramesWithAPoseOffDoNotMoveASurface) {
+  gf::sim::World w;
+  w.shelves.push_back(shelf({1.045, 0, 0.4}, {0.6, 1.0, 0.8}));  // face at x = 0.745
+  gf::sim::Simulator sim(w, 1);
+  const gf::Camera cam = sim.camera();
+  const PinholeIntrinsics k{cam.fx, cam.fy, cam.cx, cam.cy};
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();  // at (0, 0, 0.4), looking along +x
+  T.linear().col(0) = -Eigen::Vector3d::UnitY();
+  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
+  T.linear().col(2) = Eigen::Vector3d::UnitX();
+  T.translation() = Eigen::Vector3d(0, 0, 0.4);
+  const gf::sim::Frame f = sim.render(T, 0);
+  Eigen::Isometry3d off = T;
+  off.translation().x() -= 0.03;
+  const OrientedBox b{{0.725 - 0.2, 0, 0.4}, Eigen::Matrix3d::Identity(), {0.2, 0.2, 0.08}};
+  for (int outliers : {1, 15}) {
+    SCOPED_TRACE(outliers);
+    OccupancyMap map(room_config());
+    for (int i = 0; i < 100; ++i) map.insert_depth(f.depth, k, i < outliers ? off : T);
+    if (outliers == 1) {
+      EXPECT_FALSE(map.box_blocked(b));
+      EXPECT_NEAR(map.box_clearance(b, 0.3), 0.02, 0.006);
+    } else {
+      EXPECT_TRUE(map.box_blocked(b)) << "clearance " << map.box_clearance(b, 0.3);
+    }
+  }
+}
+
 // The same in height: a table top 2 cm into a voxel ([0.70, 0.75) in z) is where it was seen, so a box
 // 1 cm above it is free and 2 cm above it 2 cm clear; with whole voxels it would be blocked up to 0.75 (a
 // body hovering 0.11 m above a can standing on the floor was refused for 0.06 m).

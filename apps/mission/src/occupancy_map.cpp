@@ -34,6 +34,8 @@ OccupancyMap::OccupancyMap(const OccupancyMapConfig& cfg) : cfg_(cfg) {
   column_low_.assign(std::size_t(nx_) * ny_, int16_t(nz_));
   column_ext_.resize(std::size_t(nx_) * ny_ * 4);
   column_zmax_.assign(std::size_t(nx_) * ny_, -std::numeric_limits<float>::infinity());
+  sub_ = std::max(1, int(std::lround(r / 0.01)));
+  column_hist_.assign(std::size_t(nx_) * ny_ * 2 * std::size_t(sub_), 0);
   for (std::size_t i = 0; i < column_ext_.size(); i += 2) {
     column_ext_[i] = std::numeric_limits<float>::infinity();
     column_ext_[i + 1] = -std::numeric_limits<float>::infinity();
@@ -81,6 +83,13 @@ bool OccupancyMap::blocked_idx(int ix, int iy, int iz) const {
 }
 
 void OccupancyMap::note_hit(std::size_t col, const Eigen::Vector3d& p) {
+  // Where in the column, in 1 cm bins per axis.
+  const double r = cfg_.resolution_m;
+  const Eigen::Vector2d corner =
+      cfg_.bounds_min.head<2>() +
+      r * Eigen::Vector2d(double(col % std::size_t(nx_)), double(col / std::size_t(nx_)));
+  uint32_t* h = &column_hist_[col * 2 * std::size_t(sub_)];
+  for (int a = 0; a < 2; ++a) h[a * sub_ + std::clamp(int((p(a) - corner(a)) / r * sub_), 0, sub_ - 1)]++;
   float* e = &column_ext_[col * 4];
   e[0] = std::min(e[0], float(p.x()));
   e[1] = std::max(e[1], float(p.x()));
@@ -100,10 +109,25 @@ void OccupancyMap::blocked_extent(int ix, int iy, int iz, Eigen::Vector3d& centr
   // Only below (or at) the highest surface of the column: what is blocked there is that surface or
   // what stands under it; a voxel above it is blocked for another reason (never seen).
   if (!(e[0] <= e[1]) || iz > column_top_[col]) return;
-  centre.x() = 0.5 * (double(e[0]) + e[1]);
-  centre.y() = 0.5 * (double(e[2]) + e[3]);
-  half.x() = 0.5 * (double(e[1]) - e[0]);
-  half.y() = 0.5 * (double(e[3]) - e[2]);
+  // Per axis: from the extreme points inwards to the bin edges that leave out the outer tail_share of the
+  // points on each side (hits of frames whose pose was off by the odometry error fall outside the
+  // surface; the clearance covers that error once, at the body), never beyond the extreme points.
+  const uint32_t* h = &column_hist_[col * 2 * std::size_t(sub_)];
+  for (int a = 0; a < 2; ++a) {
+    const uint32_t* ha = h + a * sub_;
+    long n = 0;
+    for (int k = 0; k < sub_; ++k) n += ha[k];
+    const long tail = long(cfg_.tail_share * double(n));
+    int lo = 0, hi = sub_ - 1;
+    for (long c = 0; lo < sub_ - 1 && (c += ha[lo]) <= tail;) ++lo;
+    for (long c = 0; hi > 0 && (c += ha[hi]) <= tail;) --hi;
+    const double base = cfg_.bounds_min(a) + r * (a == 0 ? ix : iy);
+    double mn = std::max(double(e[2 * a]), base + r * lo / sub_);
+    double mx = std::min(double(e[2 * a + 1]), base + r * (hi + 1) / sub_);
+    if (!(mn <= mx)) mn = double(e[2 * a]), mx = double(e[2 * a + 1]);
+    centre(a) = 0.5 * (mn + mx);
+    half(a) = 0.5 * (mx - mn);
+  }
   // The column's top voxel ends where its highest surface point was seen (a table top 2 cm into a voxel
   // is 3 cm lower than the voxel's top).
   const double lo = centre.z() - r / 2, top = column_zmax_[col];

@@ -23,7 +23,10 @@
 // Where a blocked voxel lies: each column (x, y) keeps the horizontal extent of the surface points that
 // ended in it above the floor (every `column_step`-th pixel and every ray). A blocked voxel of a column
 // with such points, seen occupied or unknown under them, occupies only that extent in x and y, and the
-// column's top voxel only up to the highest of them; any other blocked voxel occupies its whole cube.
+// column's top voxel only up to the highest of them; any other blocked voxel occupies its whole cube. The
+// horizontal extent leaves out the outer `tail_share` of the column's points on each side (in 1 cm bins,
+// never beyond the extreme points): the hits of the few frames whose pose estimate was off the most do
+// not move a surface that the other frames agree on; the clearance covers the pose error at the body.
 // Without this a surface would count up to a voxel (5 cm) nearer the body than it is, on top of the
 // clearance (beside a shelf, and above a table top or a can standing on the floor).
 // A down-looking camera never sees the space beside itself (its view cone is narrower than the body near
@@ -50,6 +53,7 @@ struct OccupancyMapConfig {
   int column_step = 2;             // downsampling for the column rule's end points (cheap: no ray cast)
   double floor_z_m = 0.05;         // occupied voxels centred below this are the floor, not obstacles
   double unknown_below_z_m = 1.0;  // unknown space below this counts as blocked (see the column rule)
+  double tail_share = 0.02;        // a column's extent leaves out this share of its points on each side
   Eigen::Vector3d bounds_min{-4, -4, -0.2};  // the dense classification grid (world frame)
   Eigen::Vector3d bounds_max{4, 4, 2.5};
 };
@@ -129,6 +133,9 @@ class OccupancyMap {
   // per (ix, iy): x min, x max, y min, y max of the surface points above the floor (min > max: none)
   std::vector<float> column_ext_;
   std::vector<float> column_zmax_;  // per (ix, iy): highest z of those points (-inf: none)
+  // per (ix, iy): counts of those points in sub_ bins of x, then of y, across the column
+  std::vector<uint32_t> column_hist_;
+  int sub_ = 5;
   void note_hit(std::size_t col, const Eigen::Vector3d& p);
   // The part of voxel (ix, iy, iz) that is blocked: centre and half extents (world axes).
   void blocked_extent(int ix, int iy, int iz, Eigen::Vector3d& centre, Eigen::Vector3d& half) const;
