@@ -38,9 +38,10 @@
 namespace gf::mission {
 
 struct PlannerConfig {
-  double clearance_m = 0.10;   // body inflation
+  double clearance_m = 0.10;   // least distance from the body to anything blocked
   int plan_iterations = 3000;  // RRT-Connect iterations per blocked leg (it stops at the first path)
-  double plan_time_s = 2.0;    // wall-time cap per blocked leg
+  double plan_time_s = 30.0;   // wall-time cap per blocked leg: a guard, far above what plan_iterations take
+                               // (2 s was reached on a loaded 2-core machine, so plans depended on the load)
   double range_m = 0.8;        // RRT-Connect extension length
   int smoothing_rounds = 8;    // midpoint insertions before falling back to straight rest-to-rest pieces
   Eigen::Vector3d bounds_min{-4, -4, 0.05};  // planning volume of the body centre
