@@ -144,6 +144,16 @@ TEST(ShippedGraphs, SideGraspOnTheShelfWorld) {
   }
 }
 
+// A camera at p looking along +x (image x along -y, image y down): the drone's forward view.
+Eigen::Isometry3d looking_along_x(const Eigen::Vector3d& p) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear().col(0) = -Eigen::Vector3d::UnitY();
+  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
+  T.linear().col(2) = Eigen::Vector3d::UnitX();
+  T.translation() = p;
+  return T;
+}
+
 }  // namespace
 
 // side_forward.json, the drone's forward view at object height: with two red cylinders in view (the shelf
@@ -153,11 +163,7 @@ TEST(ShippedGraphs, SideForwardTakesTheCylinderAtTheTarget) {
   gf::sim::Simulator sim(gf::sim::builtin_world("shelf"), 1);
   const auto& objs = sim.world().objects;
   gf::Graph g = gf::testing::load_graph("graphs/side_forward.json");
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();  // camera at (1.0, 0.05, 0.9) looking along +x
-  T.linear().col(0) = -Eigen::Vector3d::UnitY();
-  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
-  T.linear().col(2) = Eigen::Vector3d::UnitX();
-  T.translation() = Eigen::Vector3d(1.0, 0.05, 0.9);
+  const Eigen::Isometry3d T = looking_along_x({1.0, 0.05, 0.9});
   const gf::sim::Frame f = sim.render(T, 1'000'000'000);
   auto in = gf::testing::graph_inputs(f, sim.camera());
   in["pose"] = gf::Packet::make(gf::Pose{T}, f.rgb_ts_ns);
@@ -200,11 +206,7 @@ TEST(ShippedGraphs, SideForwardTakesTheTargetNotTheCylinderBehindIt) {
   w.objects[1].position = {2.05, 0.06, 0.90};
   gf::sim::Simulator sim(w, 1);
   gf::Graph g = gf::testing::load_graph("graphs/side_forward.json");
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();  // camera at (1.0, 0, 0.9) looking along +x
-  T.linear().col(0) = -Eigen::Vector3d::UnitY();
-  T.linear().col(1) = -Eigen::Vector3d::UnitZ();
-  T.linear().col(2) = Eigen::Vector3d::UnitX();
-  T.translation() = Eigen::Vector3d(1.0, 0.0, 0.9);
+  const Eigen::Isometry3d T = looking_along_x({1.0, 0.0, 0.9});
   const gf::sim::Frame f = sim.render(T, 1'000'000'000);
   auto in = gf::testing::graph_inputs(f, sim.camera());
   in["pose"] = gf::Packet::make(gf::Pose{T}, f.rgb_ts_ns);
