@@ -68,6 +68,15 @@ class SeededRRTConnect : public og::RRTConnect {
   }
 };
 
+// OMPL's simplifier draws the vertex pairs it tries from its own RNG, which OMPL seeds from the clock
+// unless told: seeded here too, so a plan is a function of the map and the request.
+class SeededSimplifier : public og::PathSimplifier {
+ public:
+  SeededSimplifier(const ob::SpaceInformationPtr& si, uint64_t seed) : og::PathSimplifier(si) {
+    rng_.setLocalSeed(std::uint_fast32_t(seed));
+  }
+};
+
 BodyPose lerp(const BodyPose& a, const BodyPose& b, double s) {
   BodyPose m;
   m.p = a.p + s * (b.p - a.p);
@@ -229,7 +238,7 @@ std::vector<BodyPose> Planner::search(const BodyPose& a, const BodyPose& b, cons
   }
   og::PathGeometric path = ss.getSolutionPath();
   // OMPL's simplifier: drop way-points, shortcut (the path gets close to the shortest one in the map).
-  og::PathSimplifier simp(ss.getSpaceInformation());
+  SeededSimplifier simp(ss.getSpaceInformation(), seed);
   simp.reduceVertices(path);
   simp.shortcutPath(path, 200);
   simp.reduceVertices(path);
