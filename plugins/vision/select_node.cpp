@@ -19,6 +19,20 @@ std::vector<CandidateFit> candidate_fits(const PacketList& l) {
   return f;
 }
 
+// One CandidatePoint per element of a list<point> (a map of centroid over the blobs).
+std::vector<CandidatePoint> candidate_points(const PacketList& l) {
+  std::vector<CandidatePoint> p(l.size());
+  for (std::size_t i = 0; i < l.size(); ++i) {
+    if (!l.ok(i)) {
+      p[i].error = l.errors[i];
+      continue;
+    }
+    const WorldPoint& w = l.get<WorldPoint>(i);
+    p[i] = {w.valid, w.p, w.reason};
+  }
+  return p;
+}
+
 namespace {
 
 class SelectNode final : public Stage {
@@ -73,20 +87,10 @@ class SelectNode final : public Stage {
       }
     }
     // 3-D candidates: the target (world frame) against each blob's point.
-    std::vector<CandidatePoint> pts;
     const bool target = ctx.has(kTarget) && ctx.input<WorldPoint>(kTarget).valid;
-    if (target && ctx.has(kPoints)) {
-      const PacketList& l = ctx.input<PacketList>(kPoints);
-      pts.resize(l.size());
-      for (std::size_t i = 0; i < l.size(); ++i) {
-        if (!l.ok(i)) {
-          pts[i].error = l.errors[i];
-          continue;
-        }
-        const WorldPoint& w = l.get<WorldPoint>(i);
-        pts[i] = {w.valid, w.p, w.reason};
-      }
-    }
+    const std::vector<CandidatePoint> pts = target && ctx.has(kPoints)
+                                                ? candidate_points(ctx.input<PacketList>(kPoints))
+                                                : std::vector<CandidatePoint>{};
     const Eigen::Vector3d tp = target ? ctx.input<WorldPoint>(kTarget).p : Eigen::Vector3d::Zero();
     const Selection s = select_candidate(blobs, fits, cfg_, ctx.has(kCamera) ? &pp : nullptr,
                                          pts.empty() ? nullptr : &pts, target ? &tp : nullptr);

@@ -55,6 +55,17 @@ float read_float(const uint8_t* p, const pcl::PCLPointField& f) {
 // this check (fuzz_pcd: `COLUMNS179514` after `DATA ascii` left PCL with no fields, and its reader crashed).
 // So each keyword comes at most once and in the PCD order, and the line after DATA must not read as a header
 // line to PCL (read_pcd hands the file to PCL only when it sees the header checked here).
+// A header line's first word as PCL's parser sees it: false for the lines it skips (empty, or a first word
+// starting with `#`); otherwise `word` (empty for a blank line that is not empty).
+bool pcd_first_word(const std::string& line, std::istringstream& ls, std::string& word) {
+  if (line.empty()) return false;
+  ls.clear();
+  ls.str(line);
+  word.clear();
+  ls >> word;
+  return word.rfind('#', 0) != 0;
+}
+
 // Returns "" when the header is sound, else what is wrong. Sets `height`.
 std::string check_pcd_header(const std::string& file, long& height) {
   std::ifstream f(file, std::ios::binary);
@@ -75,11 +86,9 @@ std::string check_pcd_header(const std::string& file, long& height) {
     ++lineno;
     // As PCL: only an empty line is skipped, a first word starting with `#` is a comment, and any other line
     // that is not a keyword line ends the header (a line of only `\r` or spaces too: fuzz_pcd).
-    if (line.empty()) continue;
-    std::istringstream ls(line);
+    std::istringstream ls;
     std::string key;
-    ls >> key;
-    if (key.rfind('#', 0) == 0) continue;
+    if (!pcd_first_word(line, ls, key)) continue;
     if (key.empty())
       return "line " + std::to_string(lineno) +
              " is blank but not empty (PCL's reader ends the header there, before DATA)";
@@ -168,11 +177,9 @@ std::string check_pcd_header(const std::string& file, long& height) {
   // header.
   for (std::string next; std::getline(f, next);) {
     ++lineno;
-    if (next.empty()) continue;
-    std::istringstream ls(next);
+    std::istringstream ls;
     std::string word;
-    ls >> word;
-    if (word.rfind('#', 0) == 0) continue;
+    if (!pcd_first_word(next, ls, word)) continue;
     for (const char* k : {"VERSION", "FIELDS", "COLUMNS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT",
                           "VIEWPOINT", "POINTS", "DATA"})
       if (word.rfind(k, 0) == 0)
