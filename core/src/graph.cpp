@@ -583,6 +583,23 @@ std::shared_ptr<const Contract> graph_contract(const GraphSpec& spec, const Regi
     }
     c->output(name, type, "output of " + c->name + " (" + ref + ")");
   }
+  // An input is optional when every inner node that reads it takes it as optional (a pose the stages can
+  // do without); one mapped over, or passed straight to an output, is required.
+  for (auto& in : c->inputs) {
+    bool used = false, optional = true;
+    for (const auto& n : spec.nodes) {
+      for (const auto& [port, ref] : n.in) {
+        if (ref != in.name) continue;
+        used = true;
+        auto k = contract_of(n.id);
+        const int i = k ? k->input_index(port) : -1;
+        optional = optional && i >= 0 && k->inputs[std::size_t(i)].optional;
+      }
+      for (const auto& m : n.map) optional = optional && m.second != in.name;
+    }
+    for (const auto& o : spec.outputs) optional = optional && o.second != in.name;
+    in.optional = used && optional;
+  }
   for (const auto& [name, target] : spec.params) {
     auto [id, param] = split_ref(target);
     auto k = contract_of(id);

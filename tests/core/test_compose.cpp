@@ -184,6 +184,39 @@ TEST_F(Compose, MapOverASubgraphWithALoopWideInputAndAChainedMap) {
   }
 }
 
+// A subgraph input that every inner reader takes as optional (add2's `b`) is optional on the subgraph too:
+// a map over the subgraph runs when the outer graph has no value for it (as find_cylinders' per-candidate
+// body runs without a pose), where before the map node silently emitted nothing. An input mapped over, or
+// passed straight to an output, stays required.
+TEST_F(Compose, ASubgraphInputOnlyReadAsOptionalIsOptional) {
+  std::vector<gf::Diagnostic> diags;
+  gf::GraphSpec spec = gf::read_graph_file(kDir + "lib/add_loopwide.json", diags);
+  gf::load_plugins(spec, loader, diags);
+  ASSERT_TRUE(diags.empty()) << gf::format(diags);
+  auto c = gf::graph_contract(spec, registry);
+  ASSERT_TRUE(c);
+  ASSERT_EQ(c->inputs.size(), 2u);
+  EXPECT_FALSE(c->inputs[0].optional);  // element: read by add2's required `a`
+  EXPECT_TRUE(c->inputs[1].optional);   // offset: read only by add2's optional `b`
+  gf::GraphSpec twice = gf::read_graph_file(kDir + "lib/add_twice.json", diags);
+  gf::load_plugins(twice, loader, diags);
+  auto t = gf::graph_contract(twice, registry);
+  ASSERT_TRUE(t);
+  EXPECT_FALSE(t->inputs[0].optional);  // x: also an output
+
+  gf::Graph g = load("map_graph.json");
+  for (int64_t n : {0, 1, 7}) {
+    gf::Frame f = g.run({{"n", int_packet(n)}}, n);  // no offset
+    ASSERT_TRUE(f.has("value")) << "the map over the subgraph did not run without the optional input";
+    const auto& value = f.output("value").get<gf::PacketList>();
+    ASSERT_EQ(value.size(), std::size_t(n));
+    for (int64_t e = 1; e < n; ++e) {
+      if (e % 4 == 0) continue;                          // fail_on's multiples
+      EXPECT_EQ(value.get<int64_t>(std::size_t(e)), e);  // element + 0
+    }
+  }
+}
+
 TEST_F(Compose, ParallelElementsGiveTheSerialResult) {
   gf::Graph serial = load("map_graph.json");
   gf::Graph parallel = load("map_graph.json");
