@@ -29,6 +29,13 @@ struct Compose : ::testing::Test {
     gf::validate(spec, registry, diags);
     return diags;
   }
+  std::shared_ptr<const gf::Contract> contract_of(const std::string& name) {
+    std::vector<gf::Diagnostic> diags;
+    gf::GraphSpec spec = gf::read_graph_file(kDir + name, diags);
+    gf::load_plugins(spec, loader, diags);
+    EXPECT_TRUE(diags.empty()) << gf::format(diags);
+    return gf::graph_contract(spec, registry);
+  }
   gf::Graph load(const std::string& name, const std::vector<std::string>& sets = {}) {
     return gf::Graph::load(kDir + name, loader, sets);
   }
@@ -96,11 +103,7 @@ TEST_F(Compose, SetReachesAnExposedParamThroughTwoLevels) {
 }
 
 TEST_F(Compose, GraphContractListsPortsAndExposedParamsWithDefaults) {
-  std::vector<gf::Diagnostic> diags;
-  gf::GraphSpec spec = gf::read_graph_file(kDir + "lib/add_twice.json", diags);
-  gf::load_plugins(spec, loader, diags);
-  ASSERT_TRUE(diags.empty()) << gf::format(diags);
-  auto c = gf::graph_contract(spec, registry);
+  auto c = contract_of("lib/add_twice.json");
   ASSERT_TRUE(c);
   EXPECT_EQ(c->input_names(), (std::vector<std::string>{"x"}));
   EXPECT_EQ(c->output_names(), (std::vector<std::string>{"mid", "same", "y"}));  // JSON object order
@@ -189,18 +192,12 @@ TEST_F(Compose, MapOverASubgraphWithALoopWideInputAndAChainedMap) {
 // body runs without a pose), where before the map node silently emitted nothing. An input mapped over, or
 // passed straight to an output, stays required.
 TEST_F(Compose, ASubgraphInputOnlyReadAsOptionalIsOptional) {
-  std::vector<gf::Diagnostic> diags;
-  gf::GraphSpec spec = gf::read_graph_file(kDir + "lib/add_loopwide.json", diags);
-  gf::load_plugins(spec, loader, diags);
-  ASSERT_TRUE(diags.empty()) << gf::format(diags);
-  auto c = gf::graph_contract(spec, registry);
+  auto c = contract_of("lib/add_loopwide.json");
   ASSERT_TRUE(c);
   ASSERT_EQ(c->inputs.size(), 2u);
   EXPECT_FALSE(c->inputs[0].optional);  // element: read by add2's required `a`
   EXPECT_TRUE(c->inputs[1].optional);   // offset: read only by add2's optional `b`
-  gf::GraphSpec twice = gf::read_graph_file(kDir + "lib/add_twice.json", diags);
-  gf::load_plugins(twice, loader, diags);
-  auto t = gf::graph_contract(twice, registry);
+  auto t = contract_of("lib/add_twice.json");
   ASSERT_TRUE(t);
   EXPECT_FALSE(t->inputs[0].optional);  // x: also an output
 
