@@ -12,8 +12,6 @@
 namespace gf {
 
 namespace {
-constexpr std::size_t kMaxSamples = 200000;
-
 uint32_t thread_number() {
   static std::atomic<uint32_t> next{1};
   thread_local uint32_t id = next++;
@@ -94,6 +92,7 @@ std::vector<NodeStats> Profiler::stats() const {
     n.p50_us = percentile(s->samples_us, 50);
     n.p90_us = percentile(s->samples_us, 90);
     n.p99_us = percentile(s->samples_us, 99);
+    n.samples = s->samples_us.size();
     n.dropped = s->dropped;
     n.elements = s->elements;
     n.per_element_us = s->elements ? s->total_us / double(s->elements) : 0;

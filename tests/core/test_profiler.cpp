@@ -39,6 +39,23 @@ TEST(Profiler, StatsSharesAndDrops) {
   EXPECT_NE(t.find("unsynced 2"), std::string::npos);
 }
 
+// A long stream: the samples a node keeps stop at kMaxSamples (its memory is bounded, so a soak's resident
+// memory stays flat), and the reservoir's percentiles stay those of all the calls: 100,000 latencies
+// spread evenly over 0-999 us, p50 within 10 us of 500 and p99 within 4 us of 990.
+TEST(Profiler, LongStreamsKeepABoundedReservoirWithTruePercentiles) {
+  gf::Profiler p;
+  p.reset({{"a", "add"}});
+  const auto t0 = Clock::now();
+  for (int i = 0; i < 100000; ++i) p.record(0, t0, t0 + std::chrono::microseconds((i * 7919) % 1000), i);
+  const auto st = p.stats();
+  EXPECT_EQ(st[0].calls, 100000u);
+  EXPECT_EQ(st[0].samples, gf::Profiler::kMaxSamples);
+  EXPECT_NEAR(st[0].p50_us, 500, 10);
+  EXPECT_NEAR(st[0].p99_us, 990, 4);
+  EXPECT_NEAR(st[0].max_us, 999, 1e-6);
+  EXPECT_NEAR(st[0].mean_us, 499.5, 1e-6);  // mean and max count every call, not the reservoir
+}
+
 TEST(Profiler, TraceIsChromeTraceEventJson) {
   gf::Profiler p;
   p.reset({{"a", "add"}});

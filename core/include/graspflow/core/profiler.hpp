@@ -27,11 +27,16 @@ struct NodeStats {
   std::map<std::string, uint64_t> dropped;  // reason -> frames
   uint64_t elements = 0;                    // map nodes: elements processed over all calls
   double per_element_us = 0;                // map nodes: total_us / elements
+  std::size_t samples = 0;                  // latencies the percentiles come from (<= kMaxSamples)
 };
 
 class Profiler {
  public:
   using Clock = std::chrono::steady_clock;
+  // Latency samples kept per node: every one up to this many, then a uniform reservoir of this size. It
+  // bounds a node's memory (32 KB), so a long stream's resident memory stays flat, and keeps p99's rank
+  // within about 0.1 percentage points (binomial standard error at 8192 samples).
+  static constexpr std::size_t kMaxSamples = 8192;
 
   void reset(const std::vector<std::pair<std::string, std::string>>& nodes);  // (id, stage) per node
   void enable_trace(bool on) { trace_ = on; }
