@@ -17,7 +17,7 @@ target_sources(graspflow_mission PRIVATE src/occupancy_map.cpp src/planner.cpp)
 target_link_libraries(graspflow_mission PUBLIC opencv_core PRIVATE octomap graspflow_ompl)
 if(TARGET graspflow_stages_sim AND TARGET graspflow_stages_grasp)
   target_sources(graspflow_mission PRIVATE src/mission.cpp src/states_scan.cpp src/states_top.cpp src/states_side.cpp
-    src/states_end.cpp src/perception.cpp src/report.cpp src/memory.cpp src/state_table.cpp src/flight.cpp src/eval.cpp src/campaign.cpp)
+    src/states_end.cpp src/perception.cpp src/report.cpp src/memory.cpp src/state_table.cpp src/flight.cpp src/eval.cpp src/campaign.cpp src/records.cpp)
   target_link_libraries(graspflow_mission PUBLIC graspflow_core graspflow_types graspflow_stages_sim
                                                  graspflow_stages_grasp PRIVATE opencv_imgproc opencv_imgcodecs)
   target_compile_definitions(graspflow_mission PRIVATE

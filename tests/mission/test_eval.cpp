@@ -38,8 +38,9 @@ TEST(Eval, TopPerfect) {
   EXPECT_EQ(j["trials"], 10);
   for (const char* k :
        {"protocol", "trials", "odometry", "seed", "blob_center", "initial_centroid", "grasp_centroid",
-        "yaw_err_deg", "decisions", "grasp_success", "no_plan", "latency_ms"})
+        "yaw_err_deg", "decisions", "grasp_success", "no_plan"})
     EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_FALSE(j.contains("latency_ms"));  // timing is in timing_json(): eval.json is the same bytes each run
   EXPECT_LE(mean(j["grasp_centroid"]["err2d_cm"]), 1.0);  // acceptance (50 trials): 0.5
   EXPECT_LE(mean(j["grasp_centroid"]["err3d_cm"]), 2.0);  // acceptance: 1.0
   EXPECT_LE(mean(j["yaw_err_deg"]), 0.3);                 // acceptance: 0.1

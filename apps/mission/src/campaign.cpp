@@ -247,10 +247,19 @@ double grasp_pose_clearance(const sim::World& w, const sim::Object& o, const Dro
 
 CampaignReport run_campaign(const CampaignConfig& cfg) {
   const bool files = !cfg.world_files.empty();
-  const int n = files ? int(cfg.world_files.size()) : cfg.trials;
-  if (n <= 0)
+  const int total = files ? int(cfg.world_files.size()) : cfg.trials;
+  if (total <= 0)
     throw std::invalid_argument("eval: --trials must be at least 1 (or --worlds a folder with worlds)");
   if (cfg.jobs < 1) throw std::invalid_argument("eval: --jobs must be at least 1");
+  // The trials this run flies: all, or the shard's (`only`); slot s of rep.trials is trial index run[s].
+  std::vector<int> run = cfg.only;
+  if (run.empty())
+    for (int k = 0; k < total; ++k) run.push_back(k);
+  for (int k : run)
+    if (k < 0 || k >= total)
+      throw std::invalid_argument("eval: trial " + std::to_string(k) + " is not in 0.." +
+                                  std::to_string(total - 1));
+  const int n = int(run.size());
   CampaignReport rep;
   rep.cfg = cfg;
   rep.cfg.progress = nullptr;
@@ -260,7 +269,7 @@ CampaignReport run_campaign(const CampaignConfig& cfg) {
   rep.trials.resize(std::size_t(n));
   const auto t0 = std::chrono::steady_clock::now();
   // Loaders and graphs are made here, one after the other; each job then only touches its own.
-  const int jobs = std::min(cfg.jobs, n);
+  const int jobs = std::max(1, std::min(cfg.jobs, n));
   std::vector<std::unique_ptr<Job>> js;
   for (int j = 0; j < jobs; ++j) {
     auto job = std::make_unique<Job>();
@@ -273,10 +282,10 @@ CampaignReport run_campaign(const CampaignConfig& cfg) {
   std::mutex mu;
   int done = 0;
   auto work = [&](Job& job) {
-    for (int k; (k = next++) < n;) {
-      CampaignTrial t = fly_one(cfg, model, k, *job.per);
+    for (int s; (s = next++) < n;) {
+      CampaignTrial t = fly_one(cfg, model, run[std::size_t(s)], *job.per);
       std::lock_guard<std::mutex> lock(mu);
-      rep.trials[std::size_t(k)] = std::move(t);
+      rep.trials[std::size_t(s)] = std::move(t);
       ++done;
       if (cfg.progress)
         cfg.progress(done, n, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

@@ -1,6 +1,7 @@
 #include "graspflow/mission/eval.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -138,7 +139,14 @@ EvalReport run_eval(const EvalConfig& cfg, Perception& per) {
   DroneModel model;
   model.odometry = cfg.odometry;
   rep.drone_model = model.describe();
-  for (int t = 0; t < cfg.trials; ++t) {
+  std::vector<int> run = cfg.only;
+  if (run.empty())
+    for (int t = 0; t < cfg.trials; ++t) run.push_back(t);
+  const auto t0 = std::chrono::steady_clock::now();
+  int done = 0;
+  for (int t : run) {
+    if (t < 0 || t >= cfg.trials)
+      throw std::invalid_argument(fmt("eval: trial %d is not in 0..%d", t, cfg.trials - 1));
     sim::World w = make_trial_world(cfg.protocol, cfg.seed, t);
     MissionConfig mc;
     mc.drone = model;
@@ -166,8 +174,9 @@ EvalReport run_eval(const EvalConfig& cfg, Perception& per) {
     else if (!r.object.have_grasp && r.truth_decision != "none")
       r.no_plan = r.object.reason.empty() ? "no plan" : r.object.reason;
     rep.trials.push_back(r);
-    if (cfg.progress) cfg.progress(t + 1, cfg.trials);
+    if (cfg.progress) cfg.progress(++done, int(run.size()));
   }
+  rep.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   rep.latency_ms = per.latency_json();
   return rep;
 }
@@ -220,10 +229,15 @@ nlohmann::json EvalReport::to_json() const {
                       {"decisions", {{"correct", s.correct}, {"total", s.total}}},
                       {"grasp_success", {{"ok", s.ok}, {"total", s.due}}},
                       {"collisions", s.collisions},
-                      {"no_plan", no_plan},
-                      {"latency_ms", latency_ms}};
+                      {"no_plan", no_plan}};
   if (cfg.protocol == Protocol::Side) j["edge_distance_err_cm"] = s.edge_cm.json();
   return j;
+}
+
+nlohmann::json EvalReport::timing_json() const {
+  return {{"wall_s", wall_s},
+          {"trials_per_min", wall_s > 0 ? 60.0 * double(trials.size()) / wall_s : 0.0},
+          {"latency_ms", latency_ms}};
 }
 
 std::string EvalReport::table() const {

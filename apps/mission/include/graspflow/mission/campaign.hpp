@@ -46,6 +46,9 @@ struct CampaignConfig {
   std::vector<std::string> world_files;  // fly these (trial k = file k); when empty, generate:
   int trials = 50;                       // worlds generate_world(seed, first + k), k < trials
   int first = 0;
+  // When non-empty: fly only these trials (indices k into the files or the generated worlds, increasing),
+  // as `eval --shard` does; trial k gets the same world and seed whichever process flies it.
+  std::vector<int> only;
   uint64_t seed = 1;           // the generated worlds, the sensor noise and the odometry
   sim::WorldGenRanges ranges;  // of the generated worlds (the defaults are issue 8's)
   Odometry odometry = Odometry::Perfect;
@@ -109,5 +112,11 @@ double grasp_pose_clearance(const sim::World& w, const sim::Object& o, const Dro
 
 // "no safe approach: clearance 0.04 m < 0.10 m" -> "no safe approach: clearance # m < # m".
 std::string reason_class(const std::string& reason);
+
+// A trial as JSON and back, losslessly (doubles round-trip), without its timing: what a shard of a
+// campaign stores so that `graspflow merge` rebuilds the report an unsharded run makes. from_record
+// throws std::runtime_error naming the key that is missing or of the wrong type.
+nlohmann::json to_record(const CampaignTrial& t);
+CampaignTrial campaign_trial_from_record(const nlohmann::json& j);
 
 }  // namespace gf::mission

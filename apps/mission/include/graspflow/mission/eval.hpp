@@ -31,6 +31,7 @@ struct EvalConfig {
   uint64_t seed = 1;
   Odometry odometry = Odometry::Perfect;
   std::string graphs_dir;  // "" = default_graphs_dir()
+  std::vector<int> only;   // when non-empty: run only these trials (increasing), as `eval --shard` does
   std::function<void(int done, int total)> progress;
 };
 
@@ -52,12 +53,18 @@ struct EvalReport {
   EvalConfig cfg;
   std::string drone_model;  // DroneModel::describe()
   std::vector<TrialResult> trials;
-  nlohmann::json latency_ms;  // "graph.node" -> {p50, p99}
-  nlohmann::json to_json() const;
-  std::string table() const;  // graspflow's figures beside the reference's
-  std::string csv() const;    // one row per trial
+  nlohmann::json latency_ms;  // "graph.node" -> {p50, p99}: timing, in timing_json(), never in to_json()
+  double wall_s = 0;
+  nlohmann::json to_json() const;      // the figures: the same bytes for the same trials and seed
+  nlohmann::json timing_json() const;  // wall_s, trials_per_min, latency_ms
+  std::string table() const;           // graspflow's figures beside the reference's
+  std::string csv() const;             // one row per trial
 };
 
 EvalReport run_eval(const EvalConfig& cfg, Perception& perception);
+
+// A trial as JSON and back, losslessly, as a shard stores it (see campaign.hpp's to_record).
+nlohmann::json to_record(const TrialResult& r);
+TrialResult trial_result_from_record(const nlohmann::json& j);
 
 }  // namespace gf::mission
