@@ -4,7 +4,8 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/mission/CMakeLists.txt)
   add_subdirectory(mission)
 endif()
 file(GLOB GRASPFLOW_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/graspflow/cmd_*.cpp)
-add_executable(graspflow graspflow/main.cpp graspflow/cli.cpp graspflow/output_paths.cpp graspflow/stream_binding.cpp ${GRASPFLOW_COMMANDS})
+add_executable(graspflow graspflow/main.cpp graspflow/cli.cpp graspflow/output_paths.cpp graspflow/stream_binding.cpp
+  graspflow/shard.cpp graspflow/eval_files.cpp graspflow/batch.cpp graspflow/graph_run.cpp ${GRASPFLOW_COMMANDS})
 target_include_directories(graspflow PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(graspflow PRIVATE graspflow_core graspflow_types CLI11::CLI11)
 # Libraries that some subcommands need (the simulator for `sim`, the mission for `mission` and `eval`).

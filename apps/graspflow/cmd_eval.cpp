@@ -9,30 +9,13 @@
 #include <iostream>
 
 #include "graspflow/cli.hpp"
+#include "graspflow/eval_files.hpp"
 #include "graspflow/mission/campaign.hpp"
 #include "graspflow/mission/eval.hpp"
+#include "graspflow/shard.hpp"
 
 namespace gf::cli {
 namespace {
-
-// Quote for /bin/sh.
-std::string sh(const std::string& s) {
-  std::string r = "'";
-  for (char c : s) r += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return r + "'";
-}
-
-// scripts/plot_eval.py TRIALS OUT PROTOCOL, or a warning why there are no plots.
-void plot(const std::filesystem::path& out, const std::string& protocol) {
-  std::string scripts = mission::default_scripts_dir();
-  if (scripts.empty()) {
-    std::cerr << "warning: scripts/plot_eval.py not found; no plots\n";
-    return;
-  }
-  std::string cmd = "/usr/bin/python3 " + sh((std::filesystem::path(scripts) / "plot_eval.py").string()) +
-                    " " + sh((out / "trials.csv").string()) + " " + sh(out.string()) + " " + sh(protocol);
-  if (std::system(cmd.c_str()) != 0) std::cerr << "warning: plotting failed: " << cmd << "\n";
-}
 
 // The *.json files of a folder, sorted by name (trial k = the k-th).
 std::vector<std::string> world_files(const std::string& dir) {
@@ -46,9 +29,23 @@ std::vector<std::string> world_files(const std::string& dir) {
   return v;
 }
 
+// The shard this run is (0/1 without --shard), and the trials of `total` it takes.
+Shard shard_of(const std::string& spec, int total) {
+  Shard s;
+  if (!spec.empty()) s.shard = parse_shard(spec);
+  s.kind = "eval";
+  s.total_trials = total;
+  s.trials = s.shard.trials(total);
+  if (s.trials.empty())
+    std::cerr << "eval: warning: shard " << s.shard.str() << " of " << total
+              << " trials has none to run; it writes an empty shard\n";
+  return s;
+}
+
 int run_mission_campaign(const std::string& worlds, int trials, uint64_t seed, const std::string& odometry,
                          int jobs, bool use_map, const std::string& graphs,
-                         const std::vector<std::string>& plugin_paths, const std::string& out, bool json) {
+                         const std::vector<std::string>& plugin_paths, const std::string& out, bool json,
+                         const std::string& shard_spec) {
   mission::CampaignConfig cfg;
   if (!worlds.empty()) cfg.world_files = world_files(worlds);
   cfg.trials = trials;
@@ -72,20 +69,25 @@ int run_mission_campaign(const std::string& worlds, int trials, uint64_t seed, c
     m.odometry = cfg.odometry;
     std::cerr << m.describe() << "\n";
   }
-  mission::CampaignReport rep = mission::run_campaign(cfg);
-  nlohmann::json j = rep.to_json();
-  std::string table = rep.table();
-  if (!out.empty()) {
-    namespace fs = std::filesystem;
-    fs::path o(out);
-    write_file_atomic((o / "trials.csv").string(), rep.csv());
-    write_file_atomic((o / "eval.json").string(), j.dump(2) + "\n");
-    write_file_atomic((o / "timing.json").string(), rep.timing_json().dump(2) + "\n");
-    write_file_atomic((o / "table.txt").string(), table);
-    plot(o, "mission");
-    std::cerr << "eval: wrote " << (o / "trials.csv").string()
-              << ", eval.json, timing.json, table.txt and plots\n";
+  Shard shard = shard_of(shard_spec, cfg.world_files.empty() ? cfg.trials : int(cfg.world_files.size()));
+  shard.identity = campaign_identity(cfg);
+  cfg.only = shard.trials;
+  mission::CampaignReport rep;
+  if (shard.trials.empty()) {  // a shard with nothing to fly: the report of no trials
+    rep.cfg = cfg;
+    rep.cfg.progress = nullptr;
+    mission::DroneModel model;
+    model.odometry = cfg.odometry;
+    rep.drone_model = model.describe();
+    rep.latency_ms = nlohmann::json::array();
+  } else {
+    rep = mission::run_campaign(cfg);
   }
+  for (const auto& t : rep.trials) shard.records.push_back(mission::to_record(t));
+  nlohmann::json j = rep.to_json();
+  if (shard.shard.count > 1) j["shard"] = shard.shard.str();
+  std::string table = rep.table();
+  if (!out.empty()) write_campaign_files(out, rep, rep.timing_json(), shard);
   if (json) {
     j["timing"] = rep.timing_json();
     std::cout << j.dump(2) << "\n";
@@ -102,7 +104,7 @@ Registrar reg(
     "whole mission over N random worlds",
     [](CLI::App& app) -> Action {
       struct Opts {
-        std::string protocol = "top", odometry = "perfect", out, graphs, worlds;
+        std::string protocol = "top", odometry = "perfect", out, graphs, worlds, shard;
         int trials = 50, jobs = 1;
         uint64_t seed = 1;
         bool json = false, map = true;
@@ -130,6 +132,13 @@ Registrar reg(
       app.add_option("--graphs", o->graphs,
                      "Folder holding detect.json, top_grasp.json, side_grasp.json (and side_forward.json for "
                      "the forward view; else side_grasp.json)");
+      app.add_option(
+             "--shard", o->shard,
+             "Run shard i of N (i from 0 to N-1, as Slurm's $SLURM_ARRAY_TASK_ID): the trials k with k "
+             "mod N = i, each with the world and seed it has in a whole run. --out then holds that "
+             "shard's files; `graspflow merge` joins the shards")
+          ->type_name("i/N")
+          ->check(shard_check());
       app.add_flag("--json", o->json, "Print one JSON object instead of the table");
       app.add_flag("--map,!--no-map", o->map,
                    "mission: check every flight against the occupancy map and plan around what blocks it "
@@ -148,22 +157,32 @@ Registrar reg(
           "grasped_clear, collisions,\n"
           "revisits, unfinished (guard hit, exception or broken world file: a row with its error),\n"
           "flight_time_s {mean, max}; wall time apart, in timing.json. eval.json is the same for any "
-          "--jobs.");
+          "--jobs.\n"
+          "Shards (--shard i/N, every protocol): shard i runs trials i, i+N, i+2N, ... and its --out holds\n"
+          "trials.csv, eval.json (with \"shard\": \"i/N\"), table.txt, plots and timing.json of those "
+          "trials,\n"
+          "and shard.json: their records and the SHA-256 of the graph files, worlds and params. Then\n"
+          "  graspflow merge out/s0 out/s1 out/s2 out/s3 --out out/all\n"
+          "writes what one unsharded run writes (eval.json byte for byte), or names the missing or\n"
+          "doubled trials. scripts/slurm/ submits the shards as a Slurm array.");
       return [o] {
         if (o->protocol == "mission")
           return run_mission_campaign(o->worlds, o->trials, o->seed, o->odometry, o->jobs, o->map, o->graphs,
-                                      o->plugins.paths, o->out, o->json);
+                                      o->plugins.paths, o->out, o->json, o->shard);
         if (!o->worlds.empty() || o->jobs != 1) {
           std::cerr << "error: --worlds and --jobs apply to --protocol mission only\n";
           return kUsage;
         }
-        Runtime rt(o->plugins);
-        mission::Perception per(rt.loader, o->graphs.empty() ? mission::default_graphs_dir() : o->graphs);
         mission::EvalConfig cfg;
         cfg.protocol = mission::parse_protocol(o->protocol);
         cfg.odometry = mission::parse_odometry(o->odometry);
         cfg.trials = o->trials;
         cfg.seed = o->seed;
+        Shard shard = shard_of(o->shard, cfg.trials);
+        shard.identity = protocol_identity(cfg, o->graphs);
+        cfg.only = shard.trials;
+        Runtime rt(o->plugins);
+        mission::Perception per(rt.loader, o->graphs.empty() ? mission::default_graphs_dir() : o->graphs);
         const bool tty = ::isatty(2);
         cfg.progress = [tty](int done, int total) {
           if (tty) {
@@ -173,23 +192,25 @@ Registrar reg(
             std::fprintf(stderr, "eval: trial %d/%d\n", done, total);
           }
         };
-        mission::EvalReport rep = mission::run_eval(cfg, per);
-        nlohmann::json j = rep.to_json();
-        std::string table = rep.table();
-        if (!o->out.empty()) {
-          namespace fs = std::filesystem;
-          fs::path out(o->out);
-          write_file_atomic((out / "trials.csv").string(), rep.csv());
-          write_file_atomic((out / "eval.json").string(), j.dump(2) + "\n");
-          write_file_atomic((out / "table.txt").string(), table);
-          plot(out, o->protocol);
-          std::cerr << "eval: wrote " << (out / "trials.csv").string()
-                    << ", eval.json, table.txt and plots\n";
+        mission::EvalReport rep;
+        if (shard.trials.empty()) {
+          rep.cfg = cfg;
+          mission::DroneModel model;
+          model.odometry = cfg.odometry;
+          rep.drone_model = model.describe();
+        } else {
+          rep = mission::run_eval(cfg, per);
         }
-        if (o->json)
+        for (const auto& t : rep.trials) shard.records.push_back(mission::to_record(t));
+        nlohmann::json j = rep.to_json();
+        if (shard.shard.count > 1) j["shard"] = shard.shard.str();
+        if (!o->out.empty()) write_protocol_files(o->out, rep, rep.timing_json(), shard);
+        if (o->json) {
+          j["timing"] = rep.timing_json();
           std::cout << j.dump(2) << "\n";
-        else
-          std::cout << table;
+        } else {
+          std::cout << rep.table();
+        }
         return kOk;
       };
     });

@@ -12,8 +12,8 @@
 #include <thread>
 
 #include "graspflow/cli.hpp"
+#include "graspflow/graph_run.hpp"
 #include "graspflow/output_paths.hpp"
-#include "graspflow/stream_binding.hpp"
 
 namespace gf::cli {
 namespace {
@@ -30,14 +30,6 @@ extern "C" void on_signal(int sig) {
 }
 constexpr auto kGrace = std::chrono::seconds(3);
 constexpr auto kStallReport = std::chrono::seconds(2);  // "no frame for N s" on stderr, then every 10 s
-
-Json encode(const Packet& p) {
-  if (p.empty()) return nullptr;
-  const auto* info = TypeRegistry::instance().find(p);
-  if (!info) return Json{{"type", port_type_name(p.type())}};
-  if (!info->encode) return Json{{"type", info->name}};
-  return info->encode(p.raw());
-}
 
 Registrar reg(
     "run",
@@ -85,18 +77,8 @@ Registrar reg(
           "out/run1");
       return [o] {
         Runtime rt(o->plugins);
-        std::vector<Diagnostic> diags;
-        GraphSpec spec = read_graph_file(o->graph, diags);
-        load_plugins(spec, rt.loader, diags);
-        if (!o->stream.empty() && diags.empty()) bind_stream(spec, o->stream, o->source, rt.loader, diags);
-        for (const auto& s : o->sets) apply_override(spec, s, diags);
-        validate(spec, rt.registry, diags);
-        resolve_read_paths(spec, rt.registry, diags);
-        OutputPolicy policy;
-        if (!o->out.empty()) policy.root = o->out, policy.root_given = true;
-        policy.anywhere = o->write_anywhere;
-        confine_outputs(spec, rt.registry, policy, diags);
-        if (!diags.empty()) throw ValidationError(diags);
+        const GraphRunOptions ro{o->graph, o->stream, o->source, o->out, o->sets, o->write_anywhere};
+        const GraphSpec spec = prepare_graph(ro, rt);
         if (!o->out.empty()) std::filesystem::create_directories(o->out);
         Graph g = Graph::compile(spec, rt.registry);
         if (!g.has_source()) {
@@ -128,10 +110,7 @@ Registrar reg(
         std::thread runner([&] {
           try {
             sum = g.stream(so, [&](const Frame& f) {
-              Json line{{"frame", f.index}, {"t", double(f.timestamp_ns) * 1e-9}};
-              Json outs = Json::object();
-              for (std::size_t i = 0; i < f.outputs.size(); ++i) outs[(*f.names)[i]] = encode(f.outputs[i]);
-              line["outputs"] = std::move(outs);
+              const Json line = frame_json(f);
               std::lock_guard<std::mutex> lock(mu);
               out << line.dump() << "\n";
               if (o->out.empty()) out.flush();
@@ -187,15 +166,7 @@ Registrar reg(
         bar.done();
         if (error) std::rethrow_exception(error);
 
-        Json summary{{"graph", o->graph},
-                     {"stream", o->stream},
-                     {"frames", sum.frames},
-                     {"delivered", sum.delivered},
-                     {"dropped", g.profiler().dropped_total()},
-                     {"interrupted", sum.cancelled},
-                     {"wall_s", sum.wall_s},
-                     {"threads", o->threads},
-                     {"nodes", g.profiler().to_json()}};
+        const Json summary = run_summary_json(ro, sum, g, o->threads);
         if (!o->out.empty()) {
           write_file_atomic(o->out + "/outputs.jsonl", buffered.str());
           write_file_atomic(o->out + "/summary.json", summary.dump(2) + "\n");
@@ -204,11 +175,7 @@ Registrar reg(
         if (!o->quiet) {
           std::cerr << "run: " << sum.frames << " frames in, " << sum.delivered << " with outputs, "
                     << g.profiler().dropped_total() << " dropped";
-          std::string why;
-          for (const auto& n : g.profiler().stats())
-            for (const auto& [r, c] : n.dropped)
-              why += (why.empty() ? "" : ", ") + n.node + ": " + r + " " + std::to_string(c);
-          if (!why.empty()) std::cerr << " (" << why << ")";
+          std::cerr << dropped_reasons(g);
           std::cerr << "; " << sum.wall_s << " s";
           if (sum.wall_s > 0) std::cerr << ", " << double(sum.frames) / sum.wall_s << " frames/s";
           if (sum.cancelled) std::cerr << "; interrupted";

@@ -14,6 +14,11 @@ if(TARGET graspflow_stages_sim AND TARGET graspflow_stages_grasp)
   add_dependencies(test_mission graspflow)
   graspflow_test(test_eval SOURCES test_eval.cpp LIBS graspflow_mission LABELS mission TIMEOUT 1200)
   graspflow_test(test_eval_campaign SOURCES test_eval_campaign.cpp LIBS graspflow_mission LABELS mission TIMEOUT 600)
+  # eval --shard, batch --shard and merge through the program (a minute or two).
+  graspflow_test(test_shard SOURCES test_shard.cpp LIBS graspflow_stages_sim nlohmann_json::nlohmann_json LABELS mission
+                 TIMEOUT 900)
+  target_compile_definitions(test_shard PRIVATE GF_CLI="$<TARGET_FILE:graspflow>")
+  add_dependencies(test_shard graspflow)
 endif()
 if(TARGET graspflow_stages_sim AND TARGET graspflow_stages_grasp AND GRASPFLOW_BUILD_BENCH)
   graspflow_bench(bench_eval SOURCES bench_eval.cpp LIBS graspflow_mission)
