@@ -20,21 +20,23 @@ Registrar::Registrar(const char* name, const char* description, Setup setup) {
   commands().push_back({name, description, std::move(setup)});
 }
 
+CLI::Option* add_repeatable(CLI::App& app, const std::string& name, std::vector<std::string>& into,
+                            const std::string& doc) {
+  return app.add_option(name, into, doc)
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+}
+
 void PluginOptions::add_to(CLI::App& app) {
-  app.add_option("--plugin-path", paths,
+  add_repeatable(app, "--plugin-path", paths,
                  "Folder searched for libgraspflow_<name>.so before GRASPFLOW_PLUGIN_PATH and the build and "
                  "install plugin folders (repeatable)")
-      ->type_name("DIR")
-      ->expected(1)
-      ->allow_extra_args(false)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  app.add_option("--plugin-file", files,
+      ->type_name("DIR");
+  add_repeatable(app, "--plugin-file", files,
                  "Load this plugin file (a libgraspflow_<name>.so anywhere); graphs then use it by its name "
                  "(repeatable). Graph files cannot load plugin files themselves")
-      ->type_name("PATH")
-      ->expected(1)
-      ->allow_extra_args(false)
-      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+      ->type_name("PATH");
 }
 
 Runtime::Runtime(const PluginOptions& opts) {

@@ -37,6 +37,10 @@ struct CommandInfo {
 };
 std::vector<CommandInfo>& commands();
 
+// An option that takes one value per use and may be repeated (`--set a=1 --set b=2`), collected in order.
+CLI::Option* add_repeatable(CLI::App& app, const std::string& name, std::vector<std::string>& into,
+                            const std::string& doc);
+
 // --plugin-path DIR and --plugin-file PATH (both repeatable) on a subcommand. Runtime builds a loader with
 // those folders searched first and those files loaded up front: the only ways to load a plugin from a
 // chosen place (a graph's `plugins` are short names on the search path).

@@ -111,16 +111,11 @@ Registrar reg(
              "that run's outputs.jsonl, summary.json and sink files; OUT holds eval.json, summary.csv, "
              "table.txt, timing.json and shard.json")
           ->required();
-      app.add_option("--set", o->sets, "Override a param for every item: node.param=VALUE (VALUE is JSON)")
-          ->expected(1)
-          ->allow_extra_args(false)
-          ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-      app.add_option("--sweep", o->sweeps,
+      add_repeatable(app, "--set", o->sets,
+                     "Override a param for every item: node.param=VALUE (VALUE is JSON)");
+      add_repeatable(app, "--sweep", o->sweeps,
                      "Run every item once per value: node.param=[v1,v2,...] (a JSON array); repeated, the "
-                     "cross product (the first --sweep varies slowest), each combination a row")
-          ->expected(1)
-          ->allow_extra_args(false)
-          ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+                     "cross product (the first --sweep varies slowest), each combination a row");
       app.add_option(
              "--shard", o->shard,
              "Run shard i of N (i from 0, as $SLURM_ARRAY_TASK_ID): the items k with k mod N = i, where "

@@ -76,9 +76,7 @@ int run_mission_campaign(const std::string& worlds, int trials, uint64_t seed, c
   if (shard.trials.empty()) {  // a shard with nothing to fly: the report of no trials
     rep.cfg = cfg;
     rep.cfg.progress = nullptr;
-    mission::DroneModel model;
-    model.odometry = cfg.odometry;
-    rep.drone_model = model.describe();
+    rep.drone_model = drone_model_text(cfg.odometry);
     rep.latency_ms = nlohmann::json::array();
   } else {
     rep = mission::run_campaign(cfg);
@@ -195,9 +193,7 @@ Registrar reg(
         mission::EvalReport rep;
         if (shard.trials.empty()) {
           rep.cfg = cfg;
-          mission::DroneModel model;
-          model.odometry = cfg.odometry;
-          rep.drone_model = model.describe();
+          rep.drone_model = drone_model_text(cfg.odometry);
         } else {
           rep = mission::run_eval(cfg, per);
         }

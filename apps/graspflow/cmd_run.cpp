@@ -58,11 +58,8 @@ Registrar reg(
       app.add_flag("--allow-write-anywhere", o->write_anywhere,
                    "Let the graph's output paths be absolute or leave the output folder (through `..` or a "
                    "symbolic link)");
-      app.add_option("--set", o->sets,
-                     "Override a param: node.param=VALUE (VALUE is JSON; the source node is `source`)")
-          ->expected(1)
-          ->allow_extra_args(false)
-          ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+      add_repeatable(app, "--set", o->sets,
+                     "Override a param: node.param=VALUE (VALUE is JSON; the source node is `source`)");
       app.add_option("--threads", o->threads, "Worker threads for the streaming pipeline")
           ->check(CLI::Range(1, 256));
       app.add_flag("--profile", o->profile, "Print the per-node latency table after the run");

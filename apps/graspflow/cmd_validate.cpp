@@ -18,10 +18,7 @@ Registrar reg(
       };
       auto o = std::make_shared<Opts>();
       app.add_option("graphs", o->graphs, "Graph files")->required()->type_name("GRAPH");
-      app.add_option("--set", o->sets, "Override a param before validating: node.param=VALUE (JSON)")
-          ->expected(1)
-          ->allow_extra_args(false)
-          ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+      add_repeatable(app, "--set", o->sets, "Override a param before validating: node.param=VALUE (JSON)");
       app.add_flag("--json", o->json, "Print {file: [errors]} as JSON");
       app.add_option("--out", o->out,
                      "Check the graphs' output paths against this output folder, as `run --out DIR` would "

@@ -68,6 +68,12 @@ std::vector<Trial> records(const Shard& s, Read read) {
 
 }  // namespace
 
+std::string drone_model_text(mission::Odometry odometry) {
+  mission::DroneModel model;
+  model.odometry = odometry;
+  return model.describe();
+}
+
 Json campaign_identity(const mission::CampaignConfig& cfg) {
   Json worlds = Json::array();
   std::string generated;
@@ -123,9 +129,7 @@ mission::CampaignReport campaign_from_shard(const Shard& s) {
   } else {
     rep.cfg.first = id.at("first").get<int>();
   }
-  mission::DroneModel model;
-  model.odometry = rep.cfg.odometry;
-  rep.drone_model = model.describe();
+  rep.drone_model = drone_model_text(rep.cfg.odometry);
   rep.trials = records<mission::CampaignTrial>(s, mission::campaign_trial_from_record);
   return rep;
 }
@@ -137,9 +141,7 @@ mission::EvalReport protocol_from_shard(const Shard& s) {
   rep.cfg.odometry = mission::parse_odometry(id.at("odometry").get<std::string>());
   rep.cfg.seed = id.at("seed").get<uint64_t>();
   rep.cfg.trials = id.at("trials").get<int>();
-  mission::DroneModel model;
-  model.odometry = rep.cfg.odometry;
-  rep.drone_model = model.describe();
+  rep.drone_model = drone_model_text(rep.cfg.odometry);
   rep.trials = records<mission::TrialResult>(s, mission::trial_result_from_record);
   return rep;
 }

@@ -22,6 +22,9 @@ namespace gf::cli {
 nlohmann::json campaign_identity(const mission::CampaignConfig& cfg);
 nlohmann::json protocol_identity(const mission::EvalConfig& cfg, const std::string& graphs_dir);
 
+// DroneModel::describe() of the model with this odometry: a report's drone_model.
+std::string drone_model_text(mission::Odometry odometry);
+
 // The report a shard's records make (every trial of a joined shard: the report of the unsharded run).
 mission::CampaignReport campaign_from_shard(const Shard& s);
 mission::EvalReport protocol_from_shard(const Shard& s);
