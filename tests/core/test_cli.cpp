@@ -10,6 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "shell.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -19,12 +21,8 @@ struct Result {
 };
 Result sh(const std::string& args, bool merge_stderr = true) {
   std::string cmd = std::string(GF_CLI) + " " + args + (merge_stderr ? " 2>&1" : " 2>/dev/null");
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (std::size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  const auto r = gf::test::run_shell(cmd);
+  return {r.code, r.out};
 }
 const std::string kPlug = std::string("--plugin-path ") + GF_TEST_PLUGIN_DIR;
 const std::string kGraphs = GF_SOURCE_DIR "/tests/core/graphs/";

@@ -27,6 +27,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "shell.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -73,12 +75,8 @@ std::set<std::string> snapshot(const fs::path& dir) {
 Result cli(const fs::path& cwd, const std::string& args, const std::string& env = "") {
   const std::string cmd =
       "cd '" + cwd.string() + "' && env -u GRASPFLOW_PLUGIN_PATH " + env + " " + kBin + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (std::size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  const auto r = gf::test::run_shell(cmd);
+  return {r.code, r.out};
 }
 
 void write_json(const fs::path& p, const Json& j) {

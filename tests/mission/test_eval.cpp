@@ -36,9 +36,8 @@ double max(const nlohmann::json& j) {
 TEST(Eval, TopPerfect) {
   auto j = run(Protocol::Top, Odometry::Perfect);
   EXPECT_EQ(j["trials"], 10);
-  for (const char* k :
-       {"protocol", "trials", "odometry", "seed", "blob_center", "initial_centroid", "grasp_centroid",
-        "yaw_err_deg", "decisions", "grasp_success", "no_plan"})
+  for (const char* k : {"protocol", "trials", "odometry", "seed", "blob_center", "initial_centroid",
+                        "grasp_centroid", "yaw_err_deg", "decisions", "grasp_success", "no_plan"})
     EXPECT_TRUE(j.contains(k)) << k;
   EXPECT_FALSE(j.contains("latency_ms"));  // timing is in timing_json(): eval.json is the same bytes each run
   EXPECT_LE(mean(j["grasp_centroid"]["err2d_cm"]), 1.0);  // acceptance (50 trials): 0.5

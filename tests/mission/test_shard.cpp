@@ -5,11 +5,8 @@
 // the trials and the keys, and writes nothing then; bad --shard and --sweep values are usage errors.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -18,23 +15,14 @@
 
 #include "graspflow/stages/sim/world.hpp"
 #include "graspflow/stages/sim/world_gen.hpp"
+#include "shell.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string out;  // stdout and stderr
-};
-Result cli(const std::string& args) {
-  const std::string cmd = std::string(GF_CLI) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (std::size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+gf::test::ShellResult cli(const std::string& args) {
+  return gf::test::run_shell(std::string(GF_CLI) + " " + args + " 2>&1");
 }
 std::string slurp(const fs::path& p) {
   std::ifstream f(p, std::ios::binary);
