@@ -1,8 +1,9 @@
 // bench_campaign: throughput of the mission campaign (eval --protocol mission) on generated worlds, 2 jobs,
 // perfect and noisy odometry: campaign_worlds_per_min_<mode> over the first kWorlds worlds of seed 1, with
-// 1 job as the baseline in the same process (campaign_jobs2_speedup_<mode>), and the projected wall time of
-// the acceptance run (200 worlds in both modes, 2 jobs). The campaign's figures of those worlds are
-// recorded too, so a throughput is never read without what was flown.
+// 1 job as the baseline in the same process (campaign_worlds_per_min_1j_<mode>,
+// campaign_jobs2_speedup_<mode>; over processes: bench_shard's campaign_worlds_per_min_1p / _2p), and the
+// projected wall time of the acceptance run (200 worlds in both modes, 2 jobs). The campaign's figures of
+// those worlds are recorded too, so a throughput is never read without what was flown.
 #include <iostream>
 
 #include "bench_figures.hpp"
@@ -33,7 +34,7 @@ int main() {
       }
     }
     fig["campaign_worlds_per_min_" + std::string(to_string(o))] = per_min[2];
-    fig["campaign_worlds_per_min_1p_" + std::string(to_string(o))] = per_min[1];
+    fig["campaign_worlds_per_min_1j_" + std::string(to_string(o))] = per_min[1];  // 1 job (thread)
     fig["campaign_jobs2_speedup_" + std::string(to_string(o))] = per_min[2] / per_min[1];
     projected_s += 200 * 60.0 / per_min[2];
   }
