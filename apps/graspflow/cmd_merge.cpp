@@ -89,8 +89,9 @@ Registrar reg(
           "nothing written, when they do not.\n"
           "Writes what the unsharded run writes: eval: trials.csv, eval.json (byte for byte the unsharded\n"
           "run's), table.txt, plots, timing.json (the shards' wall times; the merged wall time is the\n"
-          "slowest shard's) and shard.json (0/1, equal to the unsharded run's); batch: the same plus every\n"
-          "item's folder, copied from its shard.\n"
+          "slowest shard's) and shard.json (0/1, equal to the unsharded run's); batch: eval.json (byte for\n"
+          "byte), summary.csv, table.txt, timing.json, shard.json and every item's folder, copied from its "
+          "shard.\n"
           "Example:\n"
           "  graspflow eval --protocol mission --trials 40 --shard 0/2 --out out/s0   (and --shard 1/2 ...)\n"
           "  graspflow merge out/s0 out/s1 --out out/campaign");
