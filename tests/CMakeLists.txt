@@ -13,6 +13,7 @@ function(graspflow_test name)
   endforeach()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main ${T_LIBS})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_compile_definitions(${name} PRIVATE GF_TEST_DATA="${GRASPFLOW_TEST_DATA}"
                                              GF_SOURCE_DIR="${PROJECT_SOURCE_DIR}" GF_BINARY_DIR="${PROJECT_BINARY_DIR}")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
@@ -34,7 +35,7 @@ function(graspflow_bench name)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endfunction()
 
-foreach(area core stages plugins io sim integration accuracy mission fuzz bench install)
+foreach(area core stages plugins io sim integration accuracy mission slurm fuzz bench install)
   # tests/bench holds only benchmarks: the sanitizer presets (GRASPFLOW_BUILD_BENCH OFF) skip it, as
   # sim/ and mission/ skip theirs.
   if(area STREQUAL "bench" AND NOT GRASPFLOW_BUILD_BENCH)
