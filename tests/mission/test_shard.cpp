@@ -183,6 +183,10 @@ TEST(Shard, BatchOverTheShippedRecordingsWithASweepMergesIntoTheUnshardedRun) {
   const auto id = nlohmann::json::parse(slurp(t / "whole/shard.json"))["identity"];
   EXPECT_EQ(id["graph"][0]["file"], "find_cylinders.json");
   EXPECT_EQ(id["graph"].size(), 2u) << id["graph"];
+  // ... and that is SHA-256 as coreutils computes it.
+  const auto sum = gf::test::run_shell("sha256sum " GF_SOURCE_DIR "/graphs/find_cylinders.json");
+  ASSERT_EQ(sum.code, 0) << sum.out;
+  EXPECT_EQ(sum.out.substr(0, 64), id["graph"][0]["sha256"].get<std::string>());
   // 3 shards of the 24 items, then the merge.
   for (int i = 0; i < 3; ++i) {
     auto r = cli(common + " --shard " + std::to_string(i) + "/3 --out " + t / ("s" + std::to_string(i)));
