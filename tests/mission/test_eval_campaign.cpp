@@ -146,7 +146,8 @@ TEST(EvalCampaign, ABrokenWorldFileIsARowWithItsError) {
 }
 
 TEST(EvalCampaign, GraspPoseClearanceIsTheBodyBoxDistance) {
-  DroneModel m;  // body half extents 0.35 x 0.35 x 0.08, gripper 0.35 below the body
+  DroneModel m;       // body half extents 0.35 x 0.35 x 0.08, gripper 0.35 below the body
+  m.arm_reach_m = 0;  // the body centred on the grasp point (the arm's reach: the next test)
   sim::World w;
   sim::Shelf s;
   s.center = {0, 0, 0.4};
@@ -168,6 +169,38 @@ TEST(EvalCampaign, GraspPoseClearanceIsTheBodyBoxDistance) {
   EXPECT_NEAR(grasp_pose_clearance(w, o, m, 0.15), 0.17, 1e-9);
   o.position = {0.0, 0.0, 0.9};  // 0.2 m from the nearest edge: no grasp pose (truth none)
   EXPECT_EQ(grasp_pose_clearance(w, o, m, 0.15), -1);
+}
+
+// The delta arm's sideways reach stands the body off: the best pose within the planned reach (all of the
+// arm's 0.15 m with perfect odometry, 0.05 m with noisy), in steps of the mission's rings.
+TEST(EvalCampaign, GraspPoseClearanceTakesTheBestPoseWithinTheArmsReach) {
+  DroneModel m;
+  ASSERT_DOUBLE_EQ(m.planned_reach_m(), 0.15);
+  DroneModel noisy = m;
+  noisy.odometry = Odometry::Noisy;
+  EXPECT_NEAR(noisy.planned_reach_m(), 0.15 - 0.07 - 3 * 0.01, 1e-12);
+  m.arm_reach_m = 0;
+  sim::World w;
+  sim::Shelf s;
+  s.center = {0, 0, 0.4};
+  s.size = {1.0, 0.4, 0.8};  // sides at x = +-0.5
+  w.shelves = {s};
+  sim::Object o;
+  o.id = "c";
+  o.position = {0.5 + 0.3, 0, 0.04};  // 0.3 m out: the centred body overlaps the shelf
+  o.yaw_deg = 90;
+  EXPECT_EQ(grasp_pose_clearance(w, o, m, 0.15), 0.0);
+  m.arm_reach_m = 0.15;
+  EXPECT_NEAR(grasp_pose_clearance(w, o, m, 0.15), 0.3 + 0.15 - 0.35, 1e-9);      // stood off along +x
+  EXPECT_NEAR(grasp_pose_clearance(w, o, noisy, 0.15), 0.3 + 0.05 - 0.35, 1e-9);  // just touching
+  o.yaw_deg = 45;  // the corner points at the shelf, and a ring direction (135 deg in the body) at +x
+  o.position.x() = 0.5 + 0.6;
+  EXPECT_NEAR(grasp_pose_clearance(w, o, m, 0.15), 0.6 + 0.15 - 0.35 * std::sqrt(2.0), 1e-9);
+  // Standing 0.10 m in from the +x edge, rolled: up, down or along the edge leaves the gap to the shelf's
+  // side as it is (the body reaches below the shelf's top either way).
+  o.standing = true;
+  o.position = {0.4, 0.0, 0.9};
+  EXPECT_NEAR(grasp_pose_clearance(w, o, m, 0.15), 0.17, 1e-9);
 }
 
 TEST(EvalCampaign, ReasonClassesReplaceNumbers) {

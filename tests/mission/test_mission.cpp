@@ -221,6 +221,56 @@ TEST(MissionProperty, EveryMissionOnGeneratedWorldsTerminatesWithoutCollision) {
   EXPECT_GT(objects, 10);  // the worlds hold objects the missions processed
 }
 
+// A lying cylinder along x, its centre `gap` from a shelf's face: the body (0.35 m half-width) centred
+// over it would reach into the shelf or within the clearance of it.
+gf::sim::World cylinder_beside_a_shelf(double gap) {
+  gf::sim::World w;
+  w.file = "<cylinder beside a shelf>";
+  w.camera.depth_noise = gf::sim::DepthNoise::Kinect;
+  gf::sim::Shelf s;
+  s.center = {1.6, 0.0, 0.4};
+  s.size = {0.6, 1.2, 0.8};  // face at x = 1.3
+  w.shelves.push_back(s);
+  w.objects.push_back(cylinder("lying", {1.3 - gap, 0.0, 0.04}, false, 0));
+  w.drone.start = {0, 0, 0};
+  w.drone.scan_altitude_m = 1.8;
+  w.drone.scan_area = {0.4, -0.6, 2.0, 0.6};
+  return w;
+}
+
+// The delta arm reaches sideways: where the centred grasp pose is blocked the body stands off within the
+// reach the plan may use (all of it with perfect odometry, the reach less the hover wander with noisy),
+// and the object is grasped. Without the reach it is refused, with the reason.
+TEST(MissionTop, TheBodyStandsOffFurnitureWithinTheArmsReach) {
+  for (auto [odo, gap] : {std::pair{Odometry::Perfect, 0.33}, std::pair{Odometry::Noisy, 0.42}}) {
+    const gf::sim::World w = cylinder_beside_a_shelf(gap);
+    MissionConfig cfg;
+    cfg.drone.odometry = odo;
+    cfg.seed = 5;
+    MissionReport r = Mission(w, cfg, *env().per).run();
+    EXPECT_EQ(r.collisions, 0) << to_string(odo);
+    const ObjectReport* o = find(r, "lying");
+    ASSERT_NE(o, nullptr) << to_string(odo);
+    EXPECT_TRUE(o->grasped) << to_string(odo) << ": " << o->reason;
+    std::smatch m;
+    double off = -1;
+    for (const auto& line : r.log)
+      if (std::regex_search(line, m, std::regex("grasped `lying`.*body ([0-9.]+) m off")))
+        off = std::stod(m[1]);
+    EXPECT_GT(off, 0.02) << to_string(odo) << ": the body did not stand off";
+    EXPECT_LE(off, cfg.drone.planned_reach_m() + 1e-9) << to_string(odo);
+
+    cfg.drone.arm_reach_m = 0;
+    r = Mission(w, cfg, *env().per).run();
+    o = find(r, "lying");
+    ASSERT_NE(o, nullptr) << to_string(odo);
+    EXPECT_FALSE(o->grasped) << to_string(odo);
+    EXPECT_NE(o->reason.find("no safe grasp pose"), std::string::npos) << o->reason;
+    EXPECT_NE(o->reason.find("within the arm's reach (0.00 m sideways)"), std::string::npos) << o->reason;
+    EXPECT_EQ(r.collisions, 0) << to_string(odo);
+  }
+}
+
 // From above a red ball at a shelf edge is the same circle as a standing cylinder, and it passes the side
 // branch's edge test; the forward view fits no cylinder to it, so it is refused, never grasped.
 TEST(MissionSide, ARedBallAtAShelfEdgeIsNeverGrasped) {

@@ -230,18 +230,34 @@ double grasp_pose_clearance(const sim::World& w, const sim::Object& o, const Dro
     half = {h.z(), h.y(), h.x()};
     yaw_deg = std::atan2(heading.y(), heading.x()) * 180 / M_PI;
   }
-  double clear = 1e9;
-  for (const auto& s : w.shelves)
-    clear =
-        std::min(clear, sim::yawed_box_distance(centre, half, yaw_deg, s.center, 0.5 * s.size, s.yaw_deg));
-  // Every other object too: a cylinder standing on the floor beside the target blocks the body as a shelf
-  // does.
-  for (const auto& other : w.objects) {
-    if (&other == &o) continue;
-    double oy = 0;
-    const Eigen::Vector3d oh = sim::object_half_extents(other, &oy);
-    clear = std::min(clear, sim::yawed_box_distance(centre, half, yaw_deg, other.position, oh, oy));
-  }
+  auto clearance_at = [&](const Eigen::Vector3d& c) {
+    double clear = 1e9;
+    for (const auto& s : w.shelves)
+      clear = std::min(clear, sim::yawed_box_distance(c, half, yaw_deg, s.center, 0.5 * s.size, s.yaw_deg));
+    // Every other object too: a cylinder standing on the floor beside the target blocks the body as a
+    // shelf does.
+    for (const auto& other : w.objects) {
+      if (&other == &o) continue;
+      double oy = 0;
+      const Eigen::Vector3d oh = sim::object_half_extents(other, &oy);
+      clear = std::min(clear, sim::yawed_box_distance(c, half, yaw_deg, other.position, oh, oy));
+    }
+    return clear;
+  };
+  // The body may stand off across the gripper's axis by the arm's planned reach (the mission's rings of
+  // poses): top, in the horizontal plane; rolled, up, down or along the edge.
+  const double yaw = yaw_deg * M_PI / 180;
+  const Eigen::Vector3d u =
+      truth == "top" ? Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0) : Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d v = Eigen::Vector3d(-std::sin(yaw), std::cos(yaw), 0);
+  const double reach = model.planned_reach_m();
+  const int rings = reach > 1e-9 ? int(std::ceil(reach / 0.05 - 1e-9)) : 0;
+  double clear = clearance_at(centre);
+  for (int r = 1; r <= rings; ++r)
+    for (int k = 0; k < 8; ++k) {
+      const double a = k * M_PI / 4, d = reach * r / rings;
+      clear = std::max(clear, clearance_at(centre - d * (std::cos(a) * u + std::sin(a) * v)));
+    }
   return clear;
 }
 

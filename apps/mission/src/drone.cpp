@@ -44,6 +44,12 @@ TrajectoryLimits DroneModel::limits() const {
   return l;
 }
 
+double DroneModel::planned_reach_m() const {
+  // Noisy: the arm also holds the gripper through the hover wander and the odometry's noise (3 sigma),
+  // the same allowance as the planner's clearance.
+  return std::max(0.0, arm_reach_m - (odometry == Odometry::Noisy ? hover_peak_m + 3 * odom_sigma_m : 0.0));
+}
+
 std::string DroneModel::describe() const {
   char buf[512];
   if (odometry == Odometry::Perfect) {

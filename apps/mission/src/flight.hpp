@@ -61,6 +61,11 @@ class Flight {
   BodyPose body_for_camera(const Eigen::Vector3d& cam, double yaw, double roll) const;
   // Body pose that puts the gripper at `g`.
   BodyPose body_for_gripper(const Eigen::Vector3d& g, double yaw, double roll) const;
+  // Body poses that put the gripper at `g` with the delta arm displaced up to `reach_m` sideways (in the
+  // body's x-y plane): the centred pose first, then rings at most 0.05 m apart, eight poses on each, the
+  // poses of a ring in order of falling clearance. The body stands off by the arm's displacement.
+  std::vector<BodyPose> bodies_for_gripper(const Eigen::Vector3d& g, double yaw, double roll,
+                                           double reach_m) const;
 
   // Fly there horizontally first at the higher of the two altitudes, then vertically; checked, and
   // planned around what blocks it.

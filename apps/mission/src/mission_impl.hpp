@@ -208,6 +208,11 @@ struct Mission::Impl {
 
   // states_end.cpp
   Step grasp();
+  // To the grasp pose: a top grasp from 0.25 m above it, a side grasp (roll pi/2) straight ahead. The
+  // centred pose first; where it is blocked, the body stands off by up to the arm's planned reach across
+  // the gripper's axis (`stand_off_m`: how far; rolled, that is up, down or along the edge). Three
+  // flights at most; the refusal names the centred pose's reason.
+  FlightResult fly_to_grasp(double yaw, double roll, double* stand_off_m);
   Step not_graspable();
   void climb_out();  // from wherever the object left the drone: tricopter mode, above the object
   Step leave();

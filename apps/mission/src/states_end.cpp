@@ -10,20 +10,17 @@ Mission::Impl::Step Mission::Impl::grasp() {
   const bool side = cur.decision == "side";
   const double roll = side ? kPi / 2 : 0;
   const double yaw = side ? drone.setpoint().yaw : nearest_equivalent_yaw(plan.yaw_deg * kDeg);
-  BodyPose at = flight.body_for_gripper(plan.point, yaw, roll);
-  FlightResult f;
-  if (side) {
-    f = flight.fly_to(at);
-  } else {
-    BodyPose above = at;
-    above.p.z() += 0.25;
-    f = flight.fly({above, at});
-  }
+  double stand_off = 0;
+  FlightResult f = fly_to_grasp(yaw, roll, &stand_off);
   if (!f) return refuse("no safe grasp pose: " + f.reason);
   drone.hover(0.5);
   // Execution: the arm puts the gripper on the plan in the odometry frame, so it lands off by the
-  // odometry error; judged against the ground truth.
+  // odometry error; judged against the ground truth. The arm reaches the plan from where the odometry
+  // says the body is, within its sideways reach.
   BodyPose est = drone.odometry(), tru = drone.true_pose();
+  Eigen::Vector3d arm =
+      est.T_world_body().linear().transpose() * (plan.point - est.p) - cfg.drone.gripper_offset_m;
+  const double sideways = arm.head<2>().norm();
   Eigen::Vector3d gripper = plan.point + (tru.p - est.p);
   Eigen::Vector3d e = gripper - cur.truth;
   double depth = e.dot(cur.approach_dir);
@@ -45,6 +42,9 @@ Mission::Impl::Step Mission::Impl::grasp() {
   if (std::abs(depth) > cfg.drone.arm_compensation_m + margin)
     fail.push_back(fmt("approach-depth error %.1f cm > %.1f cm", depth * 100,
                        (cfg.drone.arm_compensation_m + margin) * 100));
+  if (sideways > cfg.drone.arm_reach_m + 1e-3)  // (a trajectory ends within a millimetre of its goal)
+    fail.push_back(fmt("the plan lies %.1f cm sideways of the arm, beyond its reach %.1f cm", sideways * 100,
+                       cfg.drone.arm_reach_m * 100));
   if (ang > cfg.gripper_axis_tol_deg)
     fail.push_back(
         fmt("gripper axis %.1f deg off the cylinder axis > %.0f deg", ang, cfg.gripper_axis_tol_deg));
@@ -52,9 +52,44 @@ Mission::Impl::Step Mission::Impl::grasp() {
   std::string why;
   for (const auto& f : fail) why += (why.empty() ? "" : "; ") + f;
   if (!cur.grasped) cur.reason = why;
-  return {Outcome::Next, cur.grasped ? fmt("grasped `%s`: error %.1f cm across, %.1f cm deep, axis %.1f deg",
-                                           cur.id.c_str(), e2d * 100, depth * 100, ang)
-                                     : "grasp failed: " + why};
+  return {Outcome::Next,
+          cur.grasped
+              ? fmt("grasped `%s`: error %.1f cm across, %.1f cm deep, axis %.1f deg; body %.2f m off",
+                    cur.id.c_str(), e2d * 100, depth * 100, ang, stand_off)
+              : "grasp failed: " + why};
+}
+
+FlightResult Mission::Impl::fly_to_grasp(double yaw, double roll, double* stand_off_m) {
+  const bool top = roll < 1e-3;
+  const double reach = cfg.drone.planned_reach_m();
+  // The centred pose alone first: the rings (and their clearances) only when it fails.
+  std::vector<BodyPose> poses{flight.body_for_gripper(plan.point, yaw, roll)};
+  FlightResult first;
+  int flights = 0;
+  std::size_t i = 0;
+  for (; i < poses.size() && flights < 3; ++i) {
+    const BodyPose at = poses[i];
+    BodyPose above = at;
+    above.p.z() += 0.25;
+    std::string u = flight.unsafe(at);
+    if (u.empty() && top) u = flight.unsafe(above);
+    FlightResult f{false, "goal pose blocked: " + u};
+    if (u.empty()) {
+      f = top ? flight.fly({above, at}) : flight.fly_to(at);
+      ++flights;
+    }
+    if (f) {
+      *stand_off_m = (at.p - poses.front().p).norm();
+      return f;
+    }
+    if (first.reason.empty()) first = f;
+    if (i == 0) poses = flight.bodies_for_gripper(plan.point, yaw, roll, reach);  // front: the same pose
+  }
+  first.reason +=
+      fmt("; %d of %d body poses within the arm's reach (%.2f m sideways) tried, none free and "
+          "flyable",
+          int(i), int(poses.size()), reach);
+  return first;
 }
 
 Mission::Impl::Step Mission::Impl::not_graspable() {

@@ -105,8 +105,10 @@ CampaignReport run_campaign(const CampaignConfig& cfg);
 
 // Clearance of the body box at the pose that puts the gripper on object `o` (top: tricopter mode, yaw along
 // the cylinder; side: horizontal mode facing the nearest edge) from every piece of furniture but the one it
-// stands on for a side grasp... and that one too (the body is beside it). Truth geometry; -1 when `o` has no
-// grasp pose (truth decision none).
+// stands on for a side grasp... and that one too (the body is beside it). The best of the poses that
+// stand the body off across the gripper's axis by up to the model's planned arm reach (DroneModel::
+// planned_reach_m), as the mission does. Truth geometry; -1 when `o` has no grasp pose (truth decision
+// none).
 double grasp_pose_clearance(const sim::World& w, const sim::Object& o, const DroneModel& model,
                             double d_max_m);
 

@@ -46,6 +46,11 @@ struct DroneModel {
   Eigen::Vector3d camera_offset_m{0.10, 0.0, -0.05};      // camera centre in the body frame
   Eigen::Vector3d gripper_offset_m{0.0, 0.0, -0.35};      // gripper (arm extended) in the body frame
   double arm_compensation_m = 0.01;                       // the delta arm absorbs +-1 cm of approach depth
+  // The delta arm is a translational 3-DOF arm: its gripper reaches up to this far sideways of the offset
+  // above (in the body's x-y plane), the same reach that takes it d_max (0.15 m) past a shelf edge. The
+  // execution uses it to hold the gripper on the plan while the body wanders; a plan may use the rest
+  // (planned_reach_m) to stand the body off furniture beside the object.
+  double arm_reach_m = 0.15;
   // Odometry
   Odometry odometry = Odometry::Perfect;
   double hover_tau_s = 1.0;
@@ -59,6 +64,9 @@ struct DroneModel {
   // T_body_camera: the camera looks along -z of the body; image x = -y (right), image y = -x (backward).
   Eigen::Isometry3d T_body_camera() const;
   TrajectoryLimits limits() const;
+  // The sideways reach a grasp plan may use: the arm's reach less the hover wander and odometry noise it
+  // must still absorb (perfect odometry: all of it).
+  double planned_reach_m() const;
   // One line per parameter group, printed by every noisy evaluation.
   std::string describe() const;
 };
