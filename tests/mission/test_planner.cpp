@@ -151,6 +151,40 @@ TEST(Planner, ChosenYawMakesATightPoseSafe) {
   EXPECT_GE(true_clearance(f.pieces, m, w), planner.config().clearance_m - map.resolution());
 }
 
+// Where the drone is may be closer to what the map holds than a search's states may come (the clearance
+// plus half a voxel): a pose it flew to at the clearance, a voxel seen since. The search must still start
+// there, at any yaw. Starts beside a shelf, free at the clearance but not at the search's margin, at
+// random yaws; the goal behind the shelf needs a search. Before the excuse covered a voxel's corner, a
+// yawed start (seed 4242's world 5, at 45 deg) was refused with "no path found in 0 RRT-Connect iterations
+// (Invalid start)".
+TEST(Planner, ASearchStartsWhereTheDroneIsAtAnyYaw) {
+  DroneModel m;
+  gf::sim::World w;
+  w.shelves.push_back(shelf({1.0, 0, 0.65}, {0.4, 1.0, 1.3}));  // face at x = 0.8
+  OccupancyMap map(room_config());
+  scan_world(w, map, -0.4, 2.4, -1.6, 1.6, 1.7, 0.4);
+  PlannerConfig pc = planner_config(m);
+  pc.plan_iterations = 3000;
+  Planner planner(map, m, pc);
+  const double cl = planner.config().clearance_m, margin = cl + map.resolution() / 2;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0, 1);
+  int tried = 0;
+  for (int k = 0; k < 4000 && tried < 12; ++k) {
+    const double yaw = 90 * kDeg * u(rng);
+    BodyPose from{{0.8 - 0.35 - 0.2 * u(rng), 0.5 * (u(rng) - 0.5), 0.7}, yaw, 0};
+    const double c = planner.clearance(from);
+    if (c < cl || c >= margin) continue;
+    ++tried;
+    const BodyPose to{{1.9, 0, 0.7}, 0, 0};
+    FlightPlan f = planner.plan(from, {to});
+    EXPECT_TRUE(f.ok) << "start " << from.p.transpose() << " yaw " << yaw / kDeg << " deg, clearance " << c
+                      << ": " << f.reason;
+    EXPECT_EQ(f.reason.find("Invalid start"), std::string::npos) << f.reason;
+  }
+  EXPECT_EQ(tried, 12);
+}
+
 // A thin wall (one voxel) across a fast straight flight: the dense sampling cannot step over it.
 TEST(Planner, CheckCannotStepOverAThinWall) {
   DroneModel m;

@@ -251,8 +251,11 @@ std::vector<BodyPose> Planner::search(const BodyPose& a, const BodyPose& b, cons
 FlightPlan Planner::plan(const BodyPose& from, const std::vector<BodyPose>& waypoints) const {
   FlightPlan f;
   // Where the drone is now is excused (it is there; its own box may graze a voxel seen since), as large
-  // as OMPL's validity check sees it, so that a search can start.
-  const OrientedBox excuse = body_box(from, cfg_.clearance_m + map_.resolution());
+  // as OMPL's validity check sees it, so that a search can start: a voxel is excused by its centre, and
+  // its blocked part reaches up to half its diagonal nearer the body than that (a yawed body sees a
+  // voxel's corner: at 45 degrees the margin of r/2 alone left a search's start invalid).
+  const OrientedBox excuse =
+      body_box(from, cfg_.clearance_m + map_.resolution() * (0.5 + 0.5 * std::sqrt(3.0)));
   Trajectory direct = plan_flight(model_, from, waypoints);
   if (direct.segments() == 0) {
     f.ok = true;
