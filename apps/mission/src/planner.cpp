@@ -198,10 +198,16 @@ std::vector<BodyPose> Planner::search(const BodyPose& a, const BodyPose& b, cons
   // is then free at the clearance, which is what the final trajectory check asks.
   const double r = map_.resolution();
   // A goal that is free at the clearance but not at the grown margin (a pose close to a shelf) would leave
-  // RRT-Connect's goal tree empty until its budget runs out: then the states are checked at the clearance
-  // itself (the smoothed trajectory is checked at the clearance again in any case).
+  // RRT-Connect's goal tree empty until its budget runs out, and such a start (where the drone is, a voxel
+  // seen since, or a yawed body that sees a voxel's corner) is refused as "Invalid start": then the states
+  // are checked at the clearance itself (the smoothed trajectory is checked at the clearance again in any
+  // case). At the clearance the start is always valid: the excuse holds every voxel whose blocked part
+  // can come that near it.
   const double grown = cfg_.clearance_m + r / 2;
-  const double margin = map_.box_blocked(body_box(b, 0), grown, nullptr, &excuse) ? cfg_.clearance_m : grown;
+  const double margin = map_.box_blocked(body_box(b, 0), grown, nullptr, &excuse) ||
+                                map_.box_blocked(body_box(a, 0), grown, nullptr, &excuse)
+                            ? cfg_.clearance_m
+                            : grown;
   ss.setStateValidityChecker([&](const ob::State* s) {
     return !map_.box_blocked(body_box(to_pose(s), 0), margin, nullptr, &excuse);
   });
@@ -250,12 +256,10 @@ std::vector<BodyPose> Planner::search(const BodyPose& a, const BodyPose& b, cons
 
 FlightPlan Planner::plan(const BodyPose& from, const std::vector<BodyPose>& waypoints) const {
   FlightPlan f;
-  // Where the drone is now is excused (it is there; its own box may graze a voxel seen since), as large
-  // as OMPL's validity check sees it, so that a search can start: a voxel is excused by its centre, and
-  // its blocked part reaches up to half its diagonal nearer the body than that (a yawed body sees a
-  // voxel's corner: at 45 degrees the margin of r/2 alone left a search's start invalid).
-  const OrientedBox excuse =
-      body_box(from, cfg_.clearance_m + map_.resolution() * (0.5 + 0.5 * std::sqrt(3.0)));
+  // Where the drone is now is excused (it is there; its own box may graze a voxel seen since): every
+  // voxel whose centre lies within the clearance and a voxel of it. (Grown farther, by half a voxel's
+  // diagonal, it let two flights of 200 worlds graze a shelf: the excuse holds for the whole flight.)
+  const OrientedBox excuse = body_box(from, cfg_.clearance_m + map_.resolution());
   Trajectory direct = plan_flight(model_, from, waypoints);
   if (direct.segments() == 0) {
     f.ok = true;
