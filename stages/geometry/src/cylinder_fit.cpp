@@ -35,8 +35,15 @@ struct Tester {
   double thr, cos_angle;
   // Radial residual and whether the point is an inlier.
   bool test(const Model& m, const Eigen::Vector3d& p, const Eigen::Vector3d& n, double& res) const {
+    double t;
+    return test(m, p, n, res, t);
+  }
+  // ... and the axial position t of the point.
+  bool test(const Model& m, const Eigen::Vector3d& p, const Eigen::Vector3d& n, double& res,
+            double& t) const {
     const Eigen::Vector3d q = p - m.c;
-    const Eigen::Vector3d d = q - q.dot(m.a) * m.a;
+    t = q.dot(m.a);
+    const Eigen::Vector3d d = q - t * m.a;
     const double dist = d.norm();
     res = dist - m.r;
     // Unsigned: a real mug's inside, seen through its opening, is part of what PCL's reference fits
@@ -109,70 +116,116 @@ bool circle_from_two(const Eigen::Vector3d& a, const Eigen::Vector3d& p1, const 
   return true;
 }
 
+// The cost (sum of squared radial residuals) of `pts` under a model and, in the same pass, the Gauss-Newton
+// normal equations there in (x, y, alpha, beta, r): the axis point moves along e1, e2, the direction tilts
+// towards e1, e2 (beta is not a parameter when constrained). The frame (e1, e2) is the one refine() uses at
+// that model, so an accepted line-search step already holds the next iteration's equations.
+struct Normal5 {
+  double cost = 0;
+  Eigen::Matrix<double, 5, 5> H;
+  Eigen::Matrix<double, 5, 1> g;
+};
+
+Normal5 normal_equations(const std::vector<Eigen::Vector3d>& pts, const Model& m, const Eigen::Vector3d& e1,
+                         const Eigen::Vector3d& e2, bool constrained) {
+  // J = (-u1, -u2, -qa u1, -qa u2, -1) with (u1, u2) the unit radial direction in (e1, e2) and qa the axial
+  // position; H = sum J J^T (upper triangle, by hand: the compiler keeps it all in registers), g = sum J res.
+  const double cx = m.c.x(), cy = m.c.y(), cz = m.c.z();
+  const double ax = m.a.x(), ay = m.a.y(), az = m.a.z();
+  const double bx = e1.x(), by = e1.y(), bz = e1.z(), dx = e2.x(), dy = e2.y(), dz = e2.z();
+  double h00 = 0, h01 = 0, h02 = 0, h03 = 0, h11 = 0, h12 = 0, h13 = 0, h22 = 0, h23 = 0, h33 = 0;
+  double s0 = 0, s1 = 0, s2 = 0, s3 = 0;  // the r column: J_i J_r = -J_i
+  double g0 = 0, g1 = 0, g2 = 0, g3 = 0, g4 = 0, cost = 0;
+  int used = 0;
+  // (e1, e2, a) is orthonormal: the radial offset of q is x e1 + y e2, its length hypot(x, y).
+  for (const auto& p : pts) {
+    const double qx = p.x() - cx, qy = p.y() - cy, qz = p.z() - cz;
+    const double qa = qx * ax + qy * ay + qz * az;
+    const double x = qx * bx + qy * by + qz * bz, y = qx * dx + qy * dy + qz * dz;
+    const double dist = std::sqrt(x * x + y * y);
+    const double res = dist - m.r;
+    cost += res * res;
+    if (dist < 1e-9) continue;
+    ++used;
+    const double inv = 1 / dist, u1 = x * inv, u2 = y * inv;
+    const double j2 = qa * u1, j3 = qa * u2;  // the signs of J cancel in H; g and the r column carry them
+    h00 += u1 * u1, h01 += u1 * u2, h02 += u1 * j2, h03 += u1 * j3;
+    h11 += u2 * u2, h12 += u2 * j2, h13 += u2 * j3;
+    h22 += j2 * j2, h23 += j2 * j3, h33 += j3 * j3;
+    s0 += u1, s1 += u2, s2 += j2, s3 += j3;
+    g0 += u1 * res, g1 += u2 * res, g2 += j2 * res, g3 += j3 * res, g4 += res;
+  }
+  if (constrained) h03 = h13 = h23 = h33 = s3 = g3 = 0;  // beta is not a parameter
+  Normal5 out;
+  out.cost = cost;
+  out.H << h00, h01, h02, h03, s0,  //
+      h01, h11, h12, h13, s1,       //
+      h02, h12, h22, h23, s2,       //
+      h03, h13, h23, h33, s3,       //
+      s0, s1, s2, s3, double(used);
+  out.g << -g0, -g1, -g2, -g3, -g4;
+  return out;
+}
+
 // Gauss-Newton on the radial residuals of `pts`. Direction: 2 DOF, or the yaw about `u` only when u != 0.
 void refine(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& u, Model& m) {
   const bool constrained = u.squaredNorm() > 0;
-  auto cost = [&](const Model& mm) {
-    double s = 0;
-    for (const auto& p : pts) {
-      const Eigen::Vector3d q = p - mm.c;
-      const double r = (q - q.dot(mm.a) * mm.a).norm() - mm.r;
-      s += r * r;
-    }
-    return s;
-  };
-  double cur = cost(m);
-  for (int it = 0; it < 15; ++it) {
-    Eigen::Vector3d e1, e2;
+  auto frame = [&](const Model& mm, Eigen::Vector3d& e1, Eigen::Vector3d& e2) {
     if (constrained) {
-      e1 = u.cross(m.a).normalized();  // yaw direction, perpendicular to u and the axis
-      e2 = m.a.cross(e1);
+      e1 = u.cross(mm.a).normalized();  // yaw direction, perpendicular to u and the axis
+      e2 = mm.a.cross(e1);
     } else {
-      e1 = perpendicular(m.a);
-      e2 = m.a.cross(e1);
+      e1 = perpendicular(mm.a);
+      e2 = mm.a.cross(e1);
     }
-    Eigen::Matrix<double, 5, 5> H = Eigen::Matrix<double, 5, 5>::Zero();
-    Eigen::Matrix<double, 5, 1> g = Eigen::Matrix<double, 5, 1>::Zero();
-    for (const auto& p : pts) {
-      const Eigen::Vector3d q = p - m.c;
-      const double qa = q.dot(m.a);
-      const Eigen::Vector3d d = q - qa * m.a;
-      const double dist = d.norm();
-      if (dist < 1e-9) continue;
-      const Eigen::Vector3d un = d / dist;
-      const double u1 = un.dot(e1), u2 = un.dot(e2);
-      Eigen::Matrix<double, 5, 1> J;
-      // d dist / d(x, y, alpha, beta, r): axis point moves along e1, e2; direction tilts towards e1, e2.
-      J << -u1, -u2, -qa * u1, -qa * u2, -1;
-      if (constrained) J(3) = 0;
-      const double res = dist - m.r;
-      H.noalias() += J * J.transpose();
-      g.noalias() += J * res;
-    }
+  };
+  Eigen::Vector3d e1, e2;
+  frame(m, e1, e2);
+  Normal5 cur = normal_equations(pts, m, e1, e2, constrained);
+  for (int it = 0; it < 15; ++it) {
+    Eigen::Matrix<double, 5, 5> H = cur.H;
     if (constrained) H(3, 3) = 1;  // beta is not a parameter
     H.diagonal() *= 1 + 1e-9;
-    const Eigen::Matrix<double, 5, 1> delta = -H.ldlt().solve(g);
+    const Eigen::Matrix<double, 5, 1> delta = -H.ldlt().solve(cur.g);
     if (!delta.allFinite()) break;
+    // Converged when even the full step moves the model less than 1e-10 (the test below, after a step), or
+    // when the decrease it promises (-g.delta for Gauss-Newton) lies within the rounding of the cost's sum:
+    // a line search there only compares costs that differ in their last bits.
+    const Eigen::Vector3d full_a = (m.a + delta(2) * e1 + (constrained ? 0.0 : delta(3)) * e2).normalized();
+    if ((delta(0) * e1 + delta(1) * e2).norm() + (full_a - m.a).norm() + std::abs(delta(4)) < 1e-10 ||
+        std::abs(cur.g.dot(delta)) < 1e-12 * cur.cost)
+      break;
     double step = 1;
     bool improved = false;
     Model trial;
+    Eigen::Vector3d t1, t2;
     for (int h = 0; h < 6; ++h, step *= 0.5) {
       trial.c = m.c + step * (delta(0) * e1 + delta(1) * e2);
       trial.a = (m.a + step * (delta(2) * e1 + (constrained ? 0.0 : delta(3)) * e2)).normalized();
       if (constrained) trial.a = (trial.a - trial.a.dot(u) * u).normalized();
       trial.r = m.r + step * delta(4);
-      const double c = cost(trial);
-      if (c <= cur) {
+      frame(trial, t1, t2);
+      Normal5 next = normal_equations(pts, trial, t1, t2, constrained);
+      if (next.cost <= cur.cost) {
         improved = true;
-        cur = c;
+        cur = next;
         break;
       }
     }
     if (!improved) break;
     const double change = (trial.c - m.c).norm() + (trial.a - m.a).norm() + std::abs(trial.r - m.r);
     m = trial;
+    e1 = t1;
+    e2 = t2;
     if (change < 1e-10) break;
   }
+}
+
+// x - y wrapped into [-pi, pi] for angles x, y in [-pi, pi]: std::remainder(x - y, 2 pi) at the cost of a
+// comparison (the argument lies within one turn of the result).
+double angle_diff(double x, double y) {
+  const double d = x - y;
+  return d > kPi ? d - 2 * kPi : d < -kPi ? d + 2 * kPi : d;
 }
 
 // How fast the inlier normals turn around the axis per unit turn of their positions: 1 on a cylinder (the
@@ -182,8 +235,9 @@ void refine(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& u, M
 // of single normals averages out and the blended normals at the silhouettes weigh one bin each. 0 when
 // fewer than three slopes exist: points spanning less than 40 degrees around the axis show no turn (a
 // narrow strip of a flat face with noisy normals).
-double normal_turn_rate(const std::vector<Eigen::Vector3d>& P, const std::vector<Eigen::Vector3d>& N,
-                        const std::vector<std::size_t>& inliers, const Eigen::Vector3d& c,
+// `normal_angle` holds each inlier's normal angle about the axis, atan2(n.e2, n.e1).
+double normal_turn_rate(const std::vector<Eigen::Vector3d>& P, const std::vector<std::size_t>& inliers,
+                        const std::vector<double>& normal_angle, const Eigen::Vector3d& c,
                         const Eigen::Vector3d& a, const Eigen::Vector3d& e1, const Eigen::Vector3d& e2) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (std::size_t k : inliers) {
@@ -193,12 +247,12 @@ double normal_turn_rate(const std::vector<Eigen::Vector3d>& P, const std::vector
   const double ref = std::atan2(mean.dot(e2), mean.dot(e1));
   double sum[36] = {0};
   int cnt[36] = {0};
-  for (std::size_t k : inliers) {
-    const Eigen::Vector3d q = P[k] - c;
-    const double fp = std::remainder(std::atan2(q.dot(e2), q.dot(e1)) - ref, 2 * kPi);
-    const double fn = std::remainder(std::atan2(N[k].dot(e2), N[k].dot(e1)) - ref, 2 * kPi);
+  for (std::size_t i = 0; i < inliers.size(); ++i) {
+    const Eigen::Vector3d q = P[inliers[i]] - c;
+    const double fp = angle_diff(std::atan2(q.dot(e2), q.dot(e1)), ref);
+    const double fn = angle_diff(normal_angle[i], ref);
     const int b = std::clamp(int((fp * 180 / kPi + 180) / 10), 0, 35);
-    sum[b] += std::remainder(fn - fp, 2 * kPi) * 180 / kPi;
+    sum[b] += angle_diff(fn, fp) * 180 / kPi;
     ++cnt[b];
   }
   const int need = std::max(5, int(0.01 * double(inliers.size())));
@@ -285,27 +339,24 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
   // robust sigma, without the points near either end (rims, lids).
   std::vector<std::size_t> inliers;
   std::vector<Eigen::Vector3d> fit_pts;
-  std::vector<double> res_abs, ts;
+  std::vector<double> res, ts;  // of each inlier: radial residual, axial position
   auto select = [&](const Model& m, const Tester& t) {
     inliers.clear();
+    res.clear();
+    ts.clear();
     for (std::size_t k = 0; k < P.size(); ++k) {
-      double res;
-      if (t.test(m, P[k], N[k], res)) inliers.push_back(k);
+      double r, tk;
+      if (t.test(m, P[k], N[k], r, tk)) {
+        inliers.push_back(k);
+        res.push_back(r);
+        ts.push_back(tk);
+      }
     }
   };
   Tester gate = tester;
   for (int round = 0; round < 4; ++round) {
     select(best, gate);
     if (inliers.size() < 5) break;
-    // Axial extent and radial residuals of this round's inliers.
-    ts.clear();
-    res_abs.clear();
-    for (std::size_t k : inliers) {
-      const Eigen::Vector3d q = P[k] - best.c;
-      const double t = q.dot(best.a);
-      ts.push_back(t);
-      res_abs.push_back(std::abs((q - t * best.a).norm() - best.r));
-    }
     const auto [tlo, thi] = std::minmax_element(ts.begin(), ts.end());
     const double trim = std::min(cfg.end_trim_m, 0.25 * (*thi - *tlo));
     const double lo = *tlo + trim, hi = *thi - trim;
@@ -317,8 +368,9 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
     }
     if (fit_pts.size() < 5) break;
     refine(fit_pts, constrained ? u : Eigen::Vector3d::Zero(), best);
-    const auto mid = res_abs.begin() + std::ptrdiff_t(res_abs.size() / 2);
-    std::nth_element(res_abs.begin(), mid, res_abs.end());
+    for (double& r : res) r = std::abs(r);
+    const auto mid = res.begin() + std::ptrdiff_t(res.size() / 2);
+    std::nth_element(res.begin(), mid, res.end());
     const double sigma = 1.4826 * *mid;
     gate.thr = std::clamp(cfg.robust_sigma_k * sigma, cfg.min_distance_threshold_m, cfg.distance_threshold_m);
   }
@@ -326,19 +378,18 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
 
   // Axis sign: mostly vertical points up, else yaw in (-90, 90].
   Eigen::Vector3d a = best.a;
+  double sign = 1;
   if (std::abs(a.z()) > 0.9) {
-    if (a.z() < 0) a = -a;
+    if (a.z() < 0) sign = -1;
   } else if (a.x() < 0 || (a.x() == 0 && a.y() < 0)) {
-    a = -a;
+    sign = -1;
   }
+  a *= sign;
   double tmin = std::numeric_limits<double>::infinity(), tmax = -tmin, ss = 0;
-  for (std::size_t k : inliers) {
-    const Eigen::Vector3d q = P[k] - best.c;
-    const double t = q.dot(a);
-    tmin = std::min(tmin, t);
-    tmax = std::max(tmax, t);
-    const double r = (q - t * a).norm() - best.r;
-    ss += r * r;
+  for (std::size_t i = 0; i < inliers.size(); ++i) {
+    tmin = std::min(tmin, sign * ts[i]);  // the axial position along a (exactly -t when a = -best.a)
+    tmax = std::max(tmax, sign * ts[i]);
+    ss += res[i] * res[i];
   }
   out.axis = a;
   out.radius_m = best.r;
@@ -356,8 +407,11 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
   // thinly).
   int bins[36] = {0};
   const Eigen::Vector3d e1 = perpendicular(a), e2 = a.cross(e1);
-  for (std::size_t k : inliers) {
-    const double ang = std::atan2(N[k].dot(e2), N[k].dot(e1)) * 180 / kPi + 180;  // [0, 360]
+  std::vector<double> normal_angle(inliers.size());
+  for (std::size_t i = 0; i < inliers.size(); ++i) {
+    const Eigen::Vector3d& n = N[inliers[i]];
+    normal_angle[i] = std::atan2(n.dot(e2), n.dot(e1));
+    const double ang = normal_angle[i] * 180 / kPi + 180;  // [0, 360]
     ++bins[std::min(35, int(ang / 10))];
   }
   int covered = 0;
@@ -375,7 +429,7 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
   int lid = 0;
   for (std::size_t k = 0; k < P.size(); ++k) lid += on_lid(k);
   const double share = double(inliers.size() + std::size_t(lid)) / double(P.size());
-  const double turn = normal_turn_rate(P, N, inliers, best.c, a, e1, e2);
+  const double turn = normal_turn_rate(P, inliers, normal_angle, best.c, a, e1, e2);
   out.arc_deg = arc_deg;
   out.inlier_ratio = share;
   auto pct = [](double x) { return std::to_string(int(std::lround(100 * x))) + "%"; };
