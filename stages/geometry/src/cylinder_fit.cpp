@@ -126,44 +126,53 @@ struct Normal5 {
   Eigen::Matrix<double, 5, 1> g;
 };
 
+// Two doubles, one per point: GCC's and Clang's vector extension (SSE2 on x86-64, NEON on arm64, plain
+// scalar code elsewhere), so the loop below handles two points per iteration on any target.
+using Pair = double __attribute__((vector_size(16)));
+
 Normal5 normal_equations(const std::vector<Eigen::Vector3d>& pts, const Model& m, const Eigen::Vector3d& e1,
                          const Eigen::Vector3d& e2, bool constrained) {
   // J = (-u1, -u2, -qa u1, -qa u2, -1) with (u1, u2) the unit radial direction in (e1, e2) and qa the axial
-  // position; H = sum J J^T (upper triangle, by hand: the compiler keeps it all in registers), g = sum J res.
+  // position; H = sum J J^T (upper triangle, by hand: the compiler keeps it in registers), g = sum J res.
   const double cx = m.c.x(), cy = m.c.y(), cz = m.c.z();
   const double ax = m.a.x(), ay = m.a.y(), az = m.a.z();
   const double bx = e1.x(), by = e1.y(), bz = e1.z(), dx = e2.x(), dy = e2.y(), dz = e2.z();
-  double h00 = 0, h01 = 0, h02 = 0, h03 = 0, h11 = 0, h12 = 0, h13 = 0, h22 = 0, h23 = 0, h33 = 0;
-  double s0 = 0, s1 = 0, s2 = 0, s3 = 0;  // the r column: J_i J_r = -J_i
-  double g0 = 0, g1 = 0, g2 = 0, g3 = 0, g4 = 0, cost = 0;
-  int used = 0;
-  // (e1, e2, a) is orthonormal: the radial offset of q is x e1 + y e2, its length hypot(x, y).
-  for (const auto& p : pts) {
-    const double qx = p.x() - cx, qy = p.y() - cy, qz = p.z() - cz;
-    const double qa = qx * ax + qy * ay + qz * az;
-    const double x = qx * bx + qy * by + qz * bz, y = qx * dx + qy * dy + qz * dz;
-    const double dist = std::sqrt(x * x + y * y);
-    const double res = dist - m.r;
-    cost += res * res;
-    if (dist < 1e-9) continue;
-    ++used;
-    const double inv = 1 / dist, u1 = x * inv, u2 = y * inv;
-    const double j2 = qa * u1, j3 = qa * u2;  // the signs of J cancel in H; g and the r column carry them
+  Pair h00{}, h01{}, h02{}, h03{}, h11{}, h12{}, h13{}, h22{}, h23{}, h33{};
+  Pair s0{}, s1{}, s2{}, s3{};  // the r column: J_i J_r = -J_i
+  Pair g0{}, g1{}, g2{}, g3{}, g4{}, cost{}, used{};
+  // (e1, e2, a) is orthonormal: the radial offset of q is x e1 + y e2, its length hypot(x, y). `w` is 1 per
+  // point that counts (0 pads an odd count), `wj` also 0 on the axis where the direction is undefined.
+  auto add = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& p2, Pair w) {
+    const Pair qx = Pair{p.x(), p2.x()} - cx, qy = Pair{p.y(), p2.y()} - cy, qz = Pair{p.z(), p2.z()} - cz;
+    const Pair qa = qx * ax + qy * ay + qz * az;
+    const Pair x = qx * bx + qy * by + qz * bz, y = qx * dx + qy * dy + qz * dz;
+    const Pair d2 = x * x + y * y;
+    const Pair dist{std::sqrt(d2[0]), std::sqrt(d2[1])};
+    const Pair res = dist - m.r;
+    cost += w * res * res;
+    const Pair wj = dist >= 1e-9 ? w : Pair{};
+    const Pair inv = wj / (dist >= 1e-9 ? dist : Pair{1, 1}), u1 = x * inv, u2 = y * inv;
+    const Pair j2 = qa * u1, j3 = qa * u2;  // the signs of J cancel in H; g and the r column carry them
     h00 += u1 * u1, h01 += u1 * u2, h02 += u1 * j2, h03 += u1 * j3;
     h11 += u2 * u2, h12 += u2 * j2, h13 += u2 * j3;
     h22 += j2 * j2, h23 += j2 * j3, h33 += j3 * j3;
     s0 += u1, s1 += u2, s2 += j2, s3 += j3;
-    g0 += u1 * res, g1 += u2 * res, g2 += j2 * res, g3 += j3 * res, g4 += res;
-  }
-  if (constrained) h03 = h13 = h23 = h33 = s3 = g3 = 0;  // beta is not a parameter
+    g0 += u1 * res, g1 += u2 * res, g2 += j2 * res, g3 += j3 * res, g4 += wj * res;
+    used += wj;
+  };
+  const std::size_t n = pts.size();
+  for (std::size_t i = 0; i + 1 < n; i += 2) add(pts[i], pts[i + 1], Pair{1, 1});
+  if (n % 2) add(pts[n - 1], pts[n - 1], Pair{1, 0});
+  auto sum = [](Pair v) { return v[0] + v[1]; };
   Normal5 out;
-  out.cost = cost;
-  out.H << h00, h01, h02, h03, s0,  //
-      h01, h11, h12, h13, s1,       //
-      h02, h12, h22, h23, s2,       //
-      h03, h13, h23, h33, s3,       //
-      s0, s1, s2, s3, double(used);
-  out.g << -g0, -g1, -g2, -g3, -g4;
+  out.cost = sum(cost);
+  const double k3 = constrained ? 0 : 1;                                         // beta is not a parameter
+  out.H << sum(h00), sum(h01), sum(h02), k3 * sum(h03), sum(s0),                 //
+      sum(h01), sum(h11), sum(h12), k3 * sum(h13), sum(s1),                      //
+      sum(h02), sum(h12), sum(h22), k3 * sum(h23), sum(s2),                      //
+      k3 * sum(h03), k3 * sum(h13), k3 * sum(h23), k3 * sum(h33), k3 * sum(s3),  //
+      sum(s0), sum(s1), sum(s2), k3 * sum(s3), sum(used);
+  out.g << -sum(g0), -sum(g1), -sum(g2), -k3 * sum(g3), -sum(g4);
   return out;
 }
 
@@ -340,41 +349,52 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
   std::vector<std::size_t> inliers;
   std::vector<Eigen::Vector3d> fit_pts;
   std::vector<double> res, ts;  // of each inlier: radial residual, axial position
+  // The inliers of a model: Tester::test over the whole cloud, unrolled into scalars. The buffers keep the
+  // cloud's size through the rounds (written in place, no push_back, no refill); the first `n_in` count.
+  inliers.resize(P.size());
+  res.resize(P.size());
+  ts.resize(P.size());
+  std::size_t n_in = 0;
   auto select = [&](const Model& m, const Tester& t) {
-    inliers.clear();
-    res.clear();
-    ts.clear();
+    const double cx = m.c.x(), cy = m.c.y(), cz = m.c.z(), ax = m.a.x(), ay = m.a.y(), az = m.a.z();
+    n_in = 0;
     for (std::size_t k = 0; k < P.size(); ++k) {
-      double r, tk;
-      if (t.test(m, P[k], N[k], r, tk)) {
-        inliers.push_back(k);
-        res.push_back(r);
-        ts.push_back(tk);
-      }
+      const double qx = P[k].x() - cx, qy = P[k].y() - cy, qz = P[k].z() - cz;
+      const double tk = qx * ax + qy * ay + qz * az;
+      const double dx = qx - tk * ax, dy = qy - tk * ay, dz = qz - tk * az;
+      const double dist = std::sqrt(dx * dx + dy * dy + dz * dz), r = dist - m.r;
+      inliers[n_in] = k;
+      res[n_in] = r;
+      ts[n_in] = tk;
+      n_in += std::abs(r) <= t.thr &&
+              std::abs(N[k].x() * dx + N[k].y() * dy + N[k].z() * dz) >= t.cos_angle * dist;
     }
   };
   Tester gate = tester;
   for (int round = 0; round < 4; ++round) {
     select(best, gate);
-    if (inliers.size() < 5) break;
-    const auto [tlo, thi] = std::minmax_element(ts.begin(), ts.end());
+    if (n_in < 5) break;
+    const auto [tlo, thi] = std::minmax_element(ts.begin(), ts.begin() + std::ptrdiff_t(n_in));
     const double trim = std::min(cfg.end_trim_m, 0.25 * (*thi - *tlo));
     const double lo = *tlo + trim, hi = *thi - trim;
     fit_pts.clear();
-    const double step = std::max(1.0, double(inliers.size()) / std::max(cfg.refine_points, 5));
-    for (double x = 0; x < double(inliers.size()); x += step) {
+    const double step = std::max(1.0, double(n_in) / std::max(cfg.refine_points, 5));
+    for (double x = 0; x < double(n_in); x += step) {
       const std::size_t i = std::size_t(x);
       if (ts[i] >= lo && ts[i] <= hi) fit_pts.push_back(P[inliers[i]]);
     }
     if (fit_pts.size() < 5) break;
     refine(fit_pts, constrained ? u : Eigen::Vector3d::Zero(), best);
-    for (double& r : res) r = std::abs(r);
-    const auto mid = res.begin() + std::ptrdiff_t(res.size() / 2);
-    std::nth_element(res.begin(), mid, res.end());
+    for (std::size_t i = 0; i < n_in; ++i) res[i] = std::abs(res[i]);
+    const auto mid = res.begin() + std::ptrdiff_t(n_in / 2);
+    std::nth_element(res.begin(), mid, res.begin() + std::ptrdiff_t(n_in));
     const double sigma = 1.4826 * *mid;
     gate.thr = std::clamp(cfg.robust_sigma_k * sigma, cfg.min_distance_threshold_m, cfg.distance_threshold_m);
   }
   select(best, tester);
+  inliers.resize(n_in);
+  res.resize(n_in);
+  ts.resize(n_in);
 
   // Axis sign: mostly vertical points up, else yaw in (-90, 90].
   Eigen::Vector3d a = best.a;
