@@ -92,6 +92,24 @@ TEST(HsvThreshold, NonContinuousRoi) {
   EXPECT_EQ(mismatches(HsvThreshold(c).apply(roi), hsv_threshold_reference(roi, c)), 0);
 }
 
+// apply() tests 5 pixels per 16-byte load and finishes each row pixel by pixel: every row width around the
+// group size, as ROIs (rows not continuous) of a random image, with a box that selects no colour at all too.
+TEST(HsvThreshold, EveryNarrowWidthAndAnEmptyBox) {
+  cv::Mat img(9, 40, CV_8UC3);
+  cv::randu(img, cv::Scalar::all(0), cv::Scalar::all(256));
+  const HsvConfig boxes[] = {{{0, 179}, {0, 255}, {0, 255}},
+                             {{170, 10}, {50, 255}, {50, 255}},
+                             {{90, 90}, {255, 255}, {0, 0}}};  // saturated and black: nothing
+  for (const auto& c : boxes) {
+    const HsvThreshold t(c);
+    for (int w = 1; w <= 23; ++w) {
+      const cv::Mat roi = img(cv::Rect(1, 1, w, 7));
+      EXPECT_EQ(mismatches(t.apply(roi), hsv_threshold_reference(roi, c)), 0) << "width " << w;
+    }
+  }
+  EXPECT_EQ(cv::countNonZero(HsvThreshold(boxes[2]).apply(img)), 0);
+}
+
 TEST(HsvThreshold, RejectsBadInputWithAMessage) {
   const HsvThreshold t(HsvConfig{});
   try {

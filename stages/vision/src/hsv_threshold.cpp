@@ -1,5 +1,6 @@
 #include "graspflow/stages/vision/hsv_threshold.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cstring>
 #include <map>
@@ -9,6 +10,10 @@
 #include <tuple>
 
 #include <opencv2/imgproc.hpp>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace gf::vision {
 
@@ -36,9 +41,16 @@ bool in_box(const uint8_t* hsv, const HsvConfig& c) {
 
 using Bits = std::vector<uint64_t>;
 
+// The bits and, over the selected colours, the smallest channel spread (max - min) and channel max.
+struct Table {
+  std::shared_ptr<const Bits> bits;
+  int min_spread = 256, min_max = 256;
+};
+
 // The table for one box: OpenCV's own conversion of every colour, so the decision is exactly OpenCV's.
-std::shared_ptr<const Bits> build_table(const HsvConfig& c) {
+Table build_table(const HsvConfig& c) {
   auto bits = std::make_shared<Bits>(std::size_t(1) << 18, 0);
+  Table t;
   cv::Mat plane(256, 256, CV_8UC3), hsv;  // one blue value: row g, column r
   for (int b = 0; b < 256; ++b) {
     for (int g = 0; g < 256; ++g) {
@@ -48,22 +60,34 @@ std::shared_ptr<const Bits> build_table(const HsvConfig& c) {
     cv::cvtColor(plane, hsv, cv::COLOR_RGB2HSV);
     const uint8_t* h = hsv.ptr<uint8_t>(0);  // continuous: index g * 256 + r
     uint64_t* word = bits->data() + (std::size_t(b) << 10);
-    for (int i = 0; i < 65536; ++i, h += 3)
-      if (in_box(h, c)) word[i >> 6] |= uint64_t(1) << (i & 63);
+    for (int i = 0; i < 65536; ++i, h += 3) {
+      if (!in_box(h, c)) continue;
+      word[i >> 6] |= uint64_t(1) << (i & 63);
+      const int r = i & 255, g = i >> 8;
+      const int mx = std::max({r, g, b}), mn = std::min({r, g, b});
+      t.min_spread = std::min(t.min_spread, mx - mn);
+      t.min_max = std::min(t.min_max, mx);
+    }
   }
-  return bits;
+  t.bits = std::move(bits);
+  return t;
 }
 
 // Tables are shared between nodes with the same box (graphs often repeat one colour).
-std::shared_ptr<const Bits> table_for(const HsvConfig& c) {
+Table table_for(const HsvConfig& c) {
+  struct Cached {
+    std::weak_ptr<const Bits> bits;
+    int min_spread = 256, min_max = 256;
+  };
   static std::mutex mutex;
-  static std::map<std::tuple<int, int, int, int, int, int>, std::weak_ptr<const Bits>> cache;
+  static std::map<std::tuple<int, int, int, int, int, int>, Cached> cache;
   const auto key = std::make_tuple(c.hue.first, c.hue.second, c.saturation.first, c.saturation.second,
                                    c.value.first, c.value.second);
   std::lock_guard<std::mutex> lock(mutex);
-  if (auto hit = cache[key].lock()) return hit;
-  auto table = build_table(c);
-  cache[key] = table;
+  Cached& entry = cache[key];
+  if (auto hit = entry.bits.lock()) return {hit, entry.min_spread, entry.min_max};
+  Table table = build_table(c);
+  entry = {table.bits, table.min_spread, table.min_max};
   return table;
 }
 
@@ -80,7 +104,10 @@ HsvThreshold::HsvThreshold(const HsvConfig& config) : config_(config) {
   check_range("hue", config.hue, 179, false);
   check_range("saturation", config.saturation, 255, true);
   check_range("value", config.value, 255, true);
-  bits_ = table_for(config_);
+  const Table table = table_for(config_);
+  bits_ = table.bits;
+  min_spread_ = table.min_spread;
+  min_max_ = table.min_max;
 }
 
 void HsvThreshold::apply(const cv::Mat& rgb, cv::Mat& mask) const {
@@ -92,10 +119,48 @@ void HsvThreshold::apply(const cv::Mat& rgb, cv::Mat& mask) const {
   };  // 0 or 255
   int rows = rgb.rows, cols = rgb.cols;
   if (rgb.isContinuous() && mask.isContinuous()) cols *= rows, rows = 1;
+#if defined(__SSE2__)
+  // Channel max / min of pixel i land in byte 3i of max/min(v, v >> 1 byte, v >> 2 bytes): 5 pixels per
+  // 16-byte load (the load reads one byte past the group's 15). x >= t for unsigned bytes is max(x, t) == x.
+  const __m128i spread_lo = _mm_set1_epi8(char(std::min(min_spread_, 255)));
+  const __m128i max_lo = _mm_set1_epi8(char(std::min(min_max_, 255)));
+  const int keep = min_spread_ > 255 || min_max_ > 255 ? 0 : 0x1249;  // bytes 0, 3, 6, 9, 12; 0: no colour
+  auto candidates = [&](const uint8_t* p) {  // bit 3k: pixel k of the group may be selected
+    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+    const __m128i v1 = _mm_srli_si128(v, 1), v2 = _mm_srli_si128(v, 2);
+    const __m128i mx = _mm_max_epu8(_mm_max_epu8(v, v1), v2), mn = _mm_min_epu8(_mm_min_epu8(v, v1), v2);
+    const __m128i spread = _mm_subs_epu8(mx, mn);
+    const __m128i ok = _mm_and_si128(_mm_cmpeq_epi8(_mm_max_epu8(spread, spread_lo), spread),
+                                     _mm_cmpeq_epi8(_mm_max_epu8(mx, max_lo), mx));
+    return _mm_movemask_epi8(ok) & keep;
+  };
+  auto group = [&](const uint8_t* p, uint8_t* out, int hits) {
+    for (int k = 0; k < 5; ++k) {
+      uint32_t w;
+      std::memcpy(&w, p + 3 * k, 4);
+      out[k] = (hits >> (3 * k)) & 1 ? put(w & 0xFFFFFFu) : 0;
+    }
+  };
+#endif
   for (int y = 0; y < rows; ++y) {
     const uint8_t* s = rgb.ptr<uint8_t>(y);
     uint8_t* d = mask.ptr<uint8_t>(y);
-    for (int x = 0; x + 1 < cols; ++x, s += 3) {
+    int x = 0;
+#if defined(__SSE2__)
+    // 15 pixels at a time; when none is a candidate, one 16-byte store of zeros (the 16th is rewritten next).
+    for (; x + 16 <= cols; x += 15, s += 45) {
+      const int h0 = candidates(s), h1 = candidates(s + 15), h2 = candidates(s + 30);
+      if ((h0 | h1 | h2) == 0) {
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(d + x), _mm_setzero_si128());
+        continue;
+      }
+      group(s, d + x, h0);
+      group(s + 15, d + x + 5, h1);
+      group(s + 30, d + x + 10, h2);
+    }
+    for (; x + 6 <= cols; x += 5, s += 15) group(s, d + x, candidates(s));
+#endif
+    for (; x + 1 < cols; ++x, s += 3) {
       uint32_t w;
       std::memcpy(&w, s, 4);  // r | g << 8 | b << 16 | (next pixel's r) << 24 on little-endian machines
       d[x] = put(w & 0xFFFFFFu);

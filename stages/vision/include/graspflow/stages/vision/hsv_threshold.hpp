@@ -10,6 +10,11 @@
 // (about 0.2 ms for 640x480 on one core, 3x faster than cvtColor + inRange: tests/bench/vision/bench_blobs).
 // A two-level table (8x8x8 blocks, 64 KiB) was measured too: fewer cache misses but more instructions per
 // pixel, and 40 % slower on these frames.
+// Before the table, an exact reject: the table also records the smallest channel spread max - min and the
+// smallest max(r, g, b) of any colour it selects; a pixel below either cannot be selected. With SSE2 that
+// test runs on 5 pixels per 16-byte load (channel max/min by byte shifts), 15 pixels written as one store
+// of zeros when none is a candidate; only candidates go to the table. Most pixels of a scene are far from a
+// saturated box (a grey floor, a white wall): 4.0 -> 1.6 M instructions on bench_graph's top_grasp frame.
 //
 //   gf::vision::HsvThreshold red({.hue = {170, 10}, .saturation = {120, 255}, .value = {70, 255}});
 //   cv::Mat mask = red.apply(rgb);  // CV_8UC1, 255 inside the box
@@ -51,6 +56,8 @@ class HsvThreshold {
  private:
   HsvConfig config_;
   std::shared_ptr<const std::vector<uint64_t>> bits_;  // 2^24 bits, index b << 16 | g << 8 | r
+  // Every selected colour has max - min >= min_spread_ and max >= min_max_ (256 when none is selected).
+  int min_spread_ = 0, min_max_ = 0;
 };
 
 // One-shot form (builds the table each call: use HsvThreshold for a stream).
