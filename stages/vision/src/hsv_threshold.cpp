@@ -134,13 +134,6 @@ void HsvThreshold::apply(const cv::Mat& rgb, cv::Mat& mask) const {
                                      _mm_cmpeq_epi8(_mm_max_epu8(mx, max_lo), mx));
     return _mm_movemask_epi8(ok) & keep;
   };
-  auto group = [&](const uint8_t* p, uint8_t* out, int hits) {
-    for (int k = 0; k < 5; ++k) {
-      uint32_t w;
-      std::memcpy(&w, p + 3 * k, 4);
-      out[k] = (hits >> (3 * k)) & 1 ? put(w & 0xFFFFFFu) : 0;
-    }
-  };
 #endif
   for (int y = 0; y < rows; ++y) {
     const uint8_t* s = rgb.ptr<uint8_t>(y);
@@ -148,17 +141,20 @@ void HsvThreshold::apply(const cv::Mat& rgb, cv::Mat& mask) const {
     int x = 0;
 #if defined(__SSE2__)
     // 15 pixels at a time; when none is a candidate, one 16-byte store of zeros (the 16th is rewritten next).
-    for (; x + 16 <= cols; x += 15, s += 45) {
-      const int h0 = candidates(s), h1 = candidates(s + 15), h2 = candidates(s + 30);
-      if ((h0 | h1 | h2) == 0) {
+    // Otherwise these and the next 45 pixels go straight to the table (candidates come in regions: an
+    // object, or a coloured background where the test would only add work), then the test resumes.
+    while (x + 16 <= cols) {
+      if ((candidates(s) | candidates(s + 15) | candidates(s + 30)) == 0) {
         _mm_storeu_si128(reinterpret_cast<__m128i*>(d + x), _mm_setzero_si128());
+        x += 15, s += 45;
         continue;
       }
-      group(s, d + x, h0);
-      group(s + 15, d + x + 5, h1);
-      group(s + 30, d + x + 10, h2);
+      for (const int end = std::min(x + 60, cols - 1); x < end; ++x, s += 3) {
+        uint32_t w;
+        std::memcpy(&w, s, 4);
+        d[x] = put(w & 0xFFFFFFu);
+      }
     }
-    for (; x + 6 <= cols; x += 5, s += 15) group(s, d + x, candidates(s));
 #endif
     for (; x + 1 < cols; ++x, s += 3) {
       uint32_t w;

@@ -13,8 +13,10 @@
 // Before the table, an exact reject: the table also records the smallest channel spread max - min and the
 // smallest max(r, g, b) of any colour it selects; a pixel below either cannot be selected. With SSE2 that
 // test runs on 5 pixels per 16-byte load (channel max/min by byte shifts), 15 pixels written as one store
-// of zeros when none is a candidate; only candidates go to the table. Most pixels of a scene are far from a
-// saturated box (a grey floor, a white wall): 4.0 -> 1.6 M instructions on bench_graph's top_grasp frame.
+// of zeros when none is a candidate; otherwise those and the next 45 pixels go to the table directly, so
+// where candidates are dense (a coloured background) the test costs one check per 60 pixels. A grey floor
+// is rejected outright: 4.0 -> 1.6 M instructions on bench_graph's top_grasp frame; bench_blobs' scan
+// frames, mostly candidates, measure as before (hsv_vs_cvtcolor_inrange_speedup 2.81-2.89 vs 2.84-2.96).
 //
 //   gf::vision::HsvThreshold red({.hue = {170, 10}, .saturation = {120, 255}, .value = {70, 255}});
 //   cv::Mat mask = red.apply(rgb);  // CV_8UC1, 255 inside the box
