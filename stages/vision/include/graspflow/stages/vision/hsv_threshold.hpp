@@ -10,6 +10,13 @@
 // (about 0.2 ms for 640x480 on one core, 3x faster than cvtColor + inRange: tests/bench/vision/bench_blobs).
 // A two-level table (8x8x8 blocks, 64 KiB) was measured too: fewer cache misses but more instructions per
 // pixel, and 40 % slower on these frames.
+// Before the table, an exact reject: the table also records the smallest channel spread max - min and the
+// smallest max(r, g, b) of any colour it selects; a pixel below either cannot be selected. With SSE2 that
+// test runs on 5 pixels per 16-byte load (channel max/min by byte shifts), 15 pixels written as one store
+// of zeros when none is a candidate; otherwise those and the next 45 pixels go to the table directly, so
+// where candidates are dense (a coloured background) the test costs one check per 60 pixels. A grey floor
+// is rejected outright: 4.0 -> 1.6 M instructions on bench_graph's top_grasp frame; bench_blobs' scan
+// frames, mostly candidates, measure as before (hsv_vs_cvtcolor_inrange_speedup 2.81-2.89 vs 2.84-2.96).
 //
 //   gf::vision::HsvThreshold red({.hue = {170, 10}, .saturation = {120, 255}, .value = {70, 255}});
 //   cv::Mat mask = red.apply(rgb);  // CV_8UC1, 255 inside the box
@@ -51,6 +58,8 @@ class HsvThreshold {
  private:
   HsvConfig config_;
   std::shared_ptr<const std::vector<uint64_t>> bits_;  // 2^24 bits, index b << 16 | g << 8 | r
+  // Every selected colour has max - min >= min_spread_ and max >= min_max_ (256 when none is selected).
+  int min_spread_ = 0, min_max_ = 0;
 };
 
 // One-shot form (builds the table each call: use HsvThreshold for a stream).
