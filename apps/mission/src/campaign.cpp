@@ -250,14 +250,9 @@ double grasp_pose_clearance(const sim::World& w, const sim::Object& o, const Dro
   const Eigen::Vector3d u =
       truth == "top" ? Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0) : Eigen::Vector3d::UnitZ();
   const Eigen::Vector3d v = Eigen::Vector3d(-std::sin(yaw), std::cos(yaw), 0);
-  const double reach = model.planned_reach_m();
-  const int rings = reach > 1e-9 ? int(std::ceil(reach / 0.05 - 1e-9)) : 0;
-  double clear = clearance_at(centre);
-  for (int r = 1; r <= rings; ++r)
-    for (int k = 0; k < 8; ++k) {
-      const double a = k * M_PI / 4, d = reach * r / rings;
-      clear = std::max(clear, clearance_at(centre - d * (std::cos(a) * u + std::sin(a) * v)));
-    }
+  double clear = -1;
+  for (const auto& d : DroneModel::arm_offsets(model.planned_reach_m()))
+    clear = std::max(clear, clearance_at(centre - d.x() * u - d.y() * v));
   return clear;
 }
 

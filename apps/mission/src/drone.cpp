@@ -50,6 +50,17 @@ double DroneModel::planned_reach_m() const {
   return std::max(0.0, arm_reach_m - (odometry == Odometry::Noisy ? hover_peak_m + 3 * odom_sigma_m : 0.0));
 }
 
+std::vector<Eigen::Vector2d> DroneModel::arm_offsets(double reach_m) {
+  std::vector<Eigen::Vector2d> out{Eigen::Vector2d::Zero()};
+  const int rings = reach_m > 1e-9 ? int(std::ceil(reach_m / 0.05 - 1e-9)) : 0;
+  for (int r = 1; r <= rings; ++r)
+    for (int k = 0; k < kArmRing; ++k) {
+      const double a = k * 2 * M_PI / kArmRing, d = reach_m * r / rings;
+      out.emplace_back(d * std::cos(a), d * std::sin(a));
+    }
+  return out;
+}
+
 std::string DroneModel::describe() const {
   char buf[512];
   if (odometry == Odometry::Perfect) {

@@ -91,21 +91,19 @@ BodyPose Flight::body_for_gripper(const Eigen::Vector3d& g, double yaw, double r
 
 std::vector<BodyPose> Flight::bodies_for_gripper(const Eigen::Vector3d& g, double yaw, double roll,
                                                  double reach_m) const {
-  std::vector<BodyPose> out{body_for_gripper(g, yaw, roll)};
-  const int rings = reach_m > 1e-9 ? int(std::ceil(reach_m / 0.05 - 1e-9)) : 0;
-  for (int r = 1; r <= rings; ++r) {
-    std::vector<std::pair<double, BodyPose>> ring;
-    for (int k = 0; k < 8; ++k) {
-      const double a = k * kPi / 4, d = reach_m * r / rings;
-      BodyPose b{Eigen::Vector3d::Zero(), yaw, roll};
-      b.p = g - b.T_world_body().linear() *
-                    (model_.gripper_offset_m + Eigen::Vector3d(d * std::cos(a), d * std::sin(a), 0));
-      ring.emplace_back(use_map_ ? clearance(b) : 0.0, b);
-    }
-    std::stable_sort(ring.begin(), ring.end(),
-                     [](const auto& x, const auto& y) { return x.first > y.first; });
-    for (const auto& [c, b] : ring) out.push_back(b);
+  const std::vector<Eigen::Vector2d> offsets = DroneModel::arm_offsets(reach_m);
+  std::vector<std::pair<double, BodyPose>> poses;
+  for (const auto& o : offsets) {
+    BodyPose b{Eigen::Vector3d::Zero(), yaw, roll};
+    b.p = g - b.T_world_body().linear() * (model_.gripper_offset_m + Eigen::Vector3d(o.x(), o.y(), 0));
+    poses.emplace_back(use_map_ && poses.size() > 0 ? clearance(b) : 0.0, b);
   }
+  // Each ring (after the centred pose) in order of falling clearance.
+  for (auto it = poses.begin() + 1; it != poses.end(); it += DroneModel::kArmRing)
+    std::stable_sort(it, it + DroneModel::kArmRing,
+                     [](const auto& x, const auto& y) { return x.first > y.first; });
+  std::vector<BodyPose> out;
+  for (const auto& [c, b] : poses) out.push_back(b);
   return out;
 }
 

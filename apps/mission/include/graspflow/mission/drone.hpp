@@ -67,6 +67,11 @@ struct DroneModel {
   // The sideways reach a grasp plan may use: the arm's reach less the hover wander and odometry noise it
   // must still absorb (perfect odometry: all of it).
   double planned_reach_m() const;
+  // The arm's sideways displacements (body x, y) a grasp plan tries, up to `reach_m`: none first, then
+  // rings at most 0.05 m apart, eight on each (kArmRing), nearest ring first. The body stands off by
+  // minus the displacement.
+  static constexpr int kArmRing = 8;
+  static std::vector<Eigen::Vector2d> arm_offsets(double reach_m);
   // One line per parameter group, printed by every noisy evaluation.
   std::string describe() const;
 };
