@@ -248,10 +248,7 @@ const RealCase kReal[] = {
      "normals agree with 40 mm, the 70-degree visible arc cannot tell)"},
     {"ycbv_0001_chefcan", -1, 0,
      "the rounded vertical edge of the red cracker box is accepted as a 17.9 mm cylinder"},
-    {"ycbv_0049_bowl", -1, 0,
-     "the red bowl is accepted as a 73 mm cylinder: a sphere explains it as well, but its wall's normals "
-     "tilt "
-     "along the axis 0.31 x as fast as a sphere's (< 0.5; a ball 0.66-0.97, a can 0-0.25)"},
+    {"ycbv_0049_bowl", -1, 0, ""},
     {"ycbv_0000_mug", -1, 0,
      "held out: the mug, partly hidden by a red foam brick, is refused (inlier share 0.36)"},
     {"uois_image_0000", 1, 0.0331,
@@ -334,7 +331,7 @@ TEST(FindCylinders, RealFramesOfRedCylinders) {
   for (const auto& f : report["uois_image_0000"]["cylinders"])
     can = can || std::abs(f["radius_m"].get<double>() - 0.0331) <= 0.006;
   EXPECT_TRUE(can) << "the soup can of uois_image_0000 is not found at 33.1 +- 6 mm";
-  EXPECT_GE(asserted, 4);  // the four that hold today
+  EXPECT_GE(asserted, 5);  // the five that hold today
   EXPECT_EQ(open_now_holds, 0) << "a case on the open list holds now: update kReal";
 }
 

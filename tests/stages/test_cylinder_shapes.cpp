@@ -279,3 +279,88 @@ TEST(CylinderShapes, RealMilkCartonIsNotACylinder) {
   std::printf("bleach jug body: %s (radius %.4f, arc %.0f deg, inlier ratio %.2f)\n",
               jug.valid ? "accepted" : jug.reason.c_str(), jug.radius_m, jug.arc_deg, jug.inlier_ratio);
 }
+
+namespace {
+
+// The visible side of a surface of revolution about the axis through `base` along `axis`, with radius
+// r(s) at axial position s in [0, h], seen from `eye`: points on a 2.5 mm grid of (s, arc length) whose
+// outward normal faces the eye, each moved along its view ray by N(0, 1.5 mm) (a Kinect-class sensor at
+// 0.5-1 m) and its normal tilted by N(0, 5 deg) per component.
+template <class Radius>
+Points revolution_cloud(const Eigen::Vector3d& base, const Eigen::Vector3d& axis, double h, Radius r,
+                        const Eigen::Vector3d& eye, std::mt19937& rng) {
+  std::normal_distribution<double> depth_noise(0, 0.0015), normal_noise(0, 5 * M_PI / 180);
+  const Eigen::Vector3d e1 = axis.unitOrthogonal(), e2 = axis.cross(e1);
+  Points pts;
+  for (double s = 0; s <= h; s += 0.0025) {
+    const double rs = r(s), slope = (r(std::min(h, s + 1e-4)) - r(std::max(0.0, s - 1e-4))) /
+                                    (std::min(h, s + 1e-4) - std::max(0.0, s - 1e-4));
+    const int steps = std::max(8, int(2 * M_PI * rs / 0.0025));
+    for (int k = 0; k < steps; ++k) {
+      const double th = 2 * M_PI * k / steps;
+      const Eigen::Vector3d radial = std::cos(th) * e1 + std::sin(th) * e2;
+      const Eigen::Vector3d p = base + s * axis + rs * radial;
+      Eigen::Vector3d n = (radial - slope * axis).normalized();
+      const Eigen::Vector3d ray = (p - eye).normalized();
+      if (n.dot(ray) > -0.1) continue;  // facing away, or seen at a grazing angle
+      n = (n + Eigen::Vector3d(normal_noise(rng), normal_noise(rng), normal_noise(rng))).normalized();
+      pts.xyz.push_back(p + depth_noise(rng) * ray);
+      pts.normals.push_back(n);
+    }
+  }
+  return pts;
+}
+
+}  // namespace
+
+// A can's wall is straight, a bowl's bends. Surfaces of revolution at random poses, seen from 0.5-1.0 m at
+// least 35 deg off the axis, sensor-like noise: straight walls (radius 20-60 mm, 6-15 cm long) are all
+// cylinders, radius within 3 mm. Bowls: a wall whose profile is a quarter ellipse, rim radius 40-75 mm,
+// 1-2 x as deep as wide, seen from the rim down 0.8-0.95 of that depth (where it bends towards its foot):
+// at most a tenth are accepted, fewer than half as many as without the taper test (measured: 2 of 30, and
+// 11 without it; the sphere test takes most of the others).
+// Not covered: a bowl seen only near its rim, or a cup's straight sloping wall: a cylinder tilted by about
+// the slope fits the visible half of such a wall within the sensor's noise, normals included (measured: a
+// steep elliptic wall seen down half its depth leaves 0.4-2.9 mm of bend); one view cannot tell it.
+TEST(CylinderShapes, BowlsAreNotCylinders) {
+  std::mt19937 rng(27);
+  std::uniform_real_distribution<double> rad(0.02, 0.06), len(0.06, 0.15), dist(0.5, 1.0), rim(0.04, 0.075),
+      deep(1.0, 2.0), seen(0.8, 0.95);
+  const int n = 30;
+  int cans = 0, bowls = 0, tapered = 0, without_taper = 0;
+  double r_max = 0;
+  CylinderConfig no_taper = graph_config();
+  no_taper.max_taper_m = 0;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d axis = random_unit(rng), base(0.05, -0.05, 0.3);
+    Eigen::Vector3d dir;
+    do dir = random_unit(rng);
+    while (synth::axis_angle_deg(dir, axis) < 35);
+    const Eigen::Vector3d eye = base + dist(rng) * dir;
+    const double r0 = rad(rng), h = len(rng), R = rim(rng), H = deep(rng) * R, d = seen(rng) * H;
+    const Cylinder can = fit_cylinder(revolution_cloud(
+                                          base, axis, h, [&](double) { return r0; }, eye, rng),
+                                      graph_config());
+    // s = 0 at the deepest point seen, s = d at the rim.
+    const Points bowl_pts = revolution_cloud(
+        base, axis, d, [&](double s) { return R * std::sqrt(1 - (d - s) * (d - s) / (H * H)); }, eye, rng);
+    const Cylinder bowl = fit_cylinder(bowl_pts, graph_config());
+    cans += can.valid;
+    if (can.valid) r_max = std::max(r_max, std::abs(can.radius_m - r0));
+    bowls += bowl.valid;
+    tapered += bowl.reason.find("radius changes") != std::string::npos;
+    without_taper += fit_cylinder(bowl_pts, no_taper).valid;
+    if (!can.valid) std::printf("  can %d (r %.1f mm) refused: %s\n", i, r0 * 1e3, can.reason.c_str());
+    if (bowl.valid)
+      std::printf("  bowl %d (rim %.1f mm, %.2f x as deep) ACCEPTED: r %.1f mm\n", i, R * 1e3, H / R,
+                  bowl.radius_m * 1e3);
+  }
+  std::printf(
+      "surfaces of revolution: %d/%d cans (radius error max %.2f mm), %d/%d bowls accepted (%d "
+      "refused for their taper; %d accepted without the taper test)\n",
+      cans, n, r_max * 1e3, bowls, n, tapered, without_taper);
+  EXPECT_EQ(cans, n);
+  EXPECT_LE(r_max, 0.003);
+  EXPECT_LE(bowls, n / 10);
+  EXPECT_LT(2 * bowls, without_taper);
+}

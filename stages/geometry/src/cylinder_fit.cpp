@@ -275,6 +275,53 @@ double normal_turn_rate(const std::vector<Eigen::Vector3d>& P, const std::vector
   return 1 + *mid;
 }
 
+// How much the radius changes along the axis: the range, over the inliers' axial extent less `trim` at
+// either end (rims, lids), of a quadratic r(t) fitted by least squares to the median radial residual of
+// each of 10 slices along the axis (slices holding >= 5 points and 2% of the inliers; medians, so that a
+// strip of the support or a rim inside the distance threshold does not bend it). 0 on a can or a jar's
+// wall; a bowl's wall bends (a ball's too, where the sphere test did not take it). `t` holds each inlier's
+// axial position along the output axis, `res` its radial residual.
+double radius_change_along_axis(const std::vector<double>& t, const std::vector<double>& res, double tmin,
+                                double tmax, double trim) {
+  trim = std::min(trim, 0.25 * (tmax - tmin));
+  const double lo = tmin + trim, span = tmax - tmin - 2 * trim;
+  if (span <= 0) return 0;
+  constexpr int kSlices = 10;
+  std::vector<double> slice[kSlices];
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    const double x = (t[i] - lo) / span;
+    if (x >= 0 && x <= 1) slice[std::min(kSlices - 1, int(x * kSlices))].push_back(res[i]);
+  }
+  const std::size_t need = std::max<std::size_t>(5, std::size_t(0.02 * double(t.size())));
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  int used = 0;
+  double xs_lo = 1, xs_hi = -1;
+  for (int k = 0; k < kSlices; ++k) {
+    auto& v = slice[k];
+    if (v.size() < need) continue;
+    const auto mid = v.begin() + std::ptrdiff_t(v.size() / 2);
+    std::nth_element(v.begin(), mid, v.end());
+    const double x = 2 * (k + 0.5) / kSlices - 1;  // the slice's centre in [-1, 1]
+    const Eigen::Vector3d row(1, x, x * x);
+    A += row * row.transpose();
+    b += row * *mid;
+    ++used;
+    xs_lo = std::min(xs_lo, x), xs_hi = std::max(xs_hi, x);
+  }
+  if (used < 4) return 0;  // too short a stretch to bend
+  const Eigen::Vector3d q = A.ldlt().solve(b);
+  if (!q.allFinite()) return 0;
+  const double x0 = xs_lo, x1 = xs_hi;  // between the outer slices used: no extrapolation
+  auto r = [&](double x) { return q(0) + x * (q(1) + x * q(2)); };
+  double rlo = std::min(r(x0), r(x1)), rhi = std::max(r(x0), r(x1));
+  if (q(2) != 0) {
+    const double xv = -q(1) / (2 * q(2));  // the vertex, where it lies inside
+    if (xv > x0 && xv < x1) rlo = std::min(rlo, r(xv)), rhi = std::max(rhi, r(xv));
+  }
+  return rhi - rlo;
+}
+
 }  // namespace
 
 double axis_yaw_deg(const Eigen::Vector3d& axis) {
@@ -479,6 +526,16 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
     const double var = stt - st * st / std::max(1.0, m);
     if (m >= 3 && var > 0) tilt = best.r * (stn - st * sn / m) / var;
   }
+  // The outer wall only: axial position along the output axis and residual of each inlier whose normal
+  // faces out of the axis (not the support under a lying can, nor a mug's inside).
+  std::vector<double> t_out, res_out;
+  for (std::size_t i = 0; i < inliers.size(); ++i) {
+    const Eigen::Vector3d q = P[inliers[i]] - best.c;
+    if (N[inliers[i]].dot(q - q.dot(best.a) * best.a) <= 0) continue;
+    t_out.push_back(sign * ts[i]);
+    res_out.push_back(res[i]);
+  }
+  const double taper = radius_change_along_axis(t_out, res_out, tmin, tmax, cfg.end_trim_m);
   if (arc_deg < cfg.min_arc_deg) {
     out.reason = "inlier normals cover " + std::to_string(int(arc_deg)) +
                  " deg around the axis < min_arc_deg " + std::to_string(int(cfg.min_arc_deg)) +
@@ -499,6 +556,13 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
                   "%.2f x as fast as on a sphere of its radius: a sphere, not a cylinder",
                   pct(double(sph_sample) / double(sample.size())).c_str(),
                   pct(double(cyl_sample) / double(sample.size())).c_str(), tilt);
+    out.reason = buf;
+  } else if (cfg.max_taper_m > 0 && taper > cfg.max_taper_m) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "the radius changes by %.1f mm along the axis > max_taper_m %.1f mm (a can's wall is "
+                  "straight): a bowl, not a cylinder",
+                  1e3 * taper, 1e3 * cfg.max_taper_m);
     out.reason = buf;
   } else if (share < cfg.min_inlier_ratio) {
     out.reason = "inlier share " + std::to_string(share) + " < min_inlier_ratio " +

@@ -37,6 +37,13 @@
 //     and the inlier normals tilt along the axis at least half as fast as on a sphere of the cylinder's
 //     radius (r x the slope of n.a over the axial position: 1 on a ball, 0 on a cylinder; a short band of
 //     a can, e.g. the red half of a label, is as well explained by a sphere but its normals do not tilt);
+//   - bowl: the radius changes along the axis by more than max_taper_m: the range, between the outer
+//     slices used, of a quadratic r(t) through the median radial residual of 10 slices along the axis
+//     (outer-wall inliers only, ends trimmed as for the refinement). A can's or a jar's wall is straight:
+//     at most 1.8 mm over 500 fits of simulated cylinders with sensor noise (rims, lids, supports,
+//     clutter) and 1.4 mm on the real ones in tests/data; the real YCB bowl's wall 4.5 mm. A cup's
+//     straight sloping wall is not caught: a cylinder tilted by about its slope fits its visible half.
+//     0 turns the test off;
 //   - inlier share below min_inlier_ratio; radius outside radius_range_m.
 // Each refusal is valid = false with the reason. Deterministic for a given seed.
 #pragma once
@@ -68,6 +75,7 @@ struct CylinderConfig {
   double end_trim_m = 0.01;                 // refinement skips points this close to either end (rims, lids)
   double sphere_ratio = 1.0;     // a sphere explaining >= this x the cylinder's share of points: a sphere
   double min_normal_turn = 0.5;  // normals turning slower than this x their positions: flat faces
+  double max_taper_m = 0.003;    // the radius changing more than this along the axis: a bowl
 };
 
 // Throws std::invalid_argument when the cloud has no normals (normals.size() != xyz.size()).
