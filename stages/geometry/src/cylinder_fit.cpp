@@ -501,17 +501,19 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
   out.inlier_ratio = share;
   auto pct = [](double x) { return std::to_string(int(std::lround(100 * x))) + "%"; };
   // Sphere test on the scored sample: the cylinder's share there (its lids included, as in the inlier
-  // share: a can seen from above is mostly lid, which a sphere's cap explains) against the best sphere's.
-  int cyl_sample = 0;
-  for (std::size_t k : sample) {
-    double res;
-    cyl_sample += tester.test(best, P[k], N[k], res) || on_lid(k);
-  }
-  // A sphere that fits the circumference has a radius near the cylinder's.
-  const int sph_sample = cfg.sphere_ratio > 0
-                             ? best_sphere_inliers(P, N, sample, cfg.distance_threshold_m, tester.cos_angle,
-                                                   0.7 * best.r, 1.4 * best.r, 64, rng)
-                             : 0;
+  // share: a can seen from above is mostly lid, which a sphere's cap explains) against the best sphere's
+  // (its radius near the cylinder's: a sphere that fits the circumference). Run only where its verdict
+  // counts: after the flat-face tests, where the normals tilt (the random draws it takes come last).
+  int cyl_sample = 0, sph_sample = 0;
+  auto sphere_explains_it = [&] {
+    for (std::size_t k : sample) {
+      double res;
+      cyl_sample += tester.test(best, P[k], N[k], res) || on_lid(k);
+    }
+    sph_sample = best_sphere_inliers(P, N, sample, cfg.distance_threshold_m, tester.cos_angle, 0.7 * best.r,
+                                     1.4 * best.r, 64, rng);
+    return sph_sample > 0 && sph_sample >= cfg.sphere_ratio * cyl_sample;
+  };
   // A band of a cylinder no taller than its radius is explained by a sphere as well; what tells them
   // apart is the tilt of the normals along the axis: on a sphere n.a = t / R at height t, on a cylinder 0.
   // The rate is r x the least-squares slope of n.a over t (1 on a sphere of the cylinder's radius).
@@ -548,8 +550,7 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
         "(1 on a cylinder, 0 on a plane): flat faces, not a cylinder",
         turn, cfg.min_normal_turn);
     out.reason = buf;
-  } else if (cfg.sphere_ratio > 0 && sph_sample > 0 && sph_sample >= cfg.sphere_ratio * cyl_sample &&
-             tilt >= 0.5) {
+  } else if (cfg.sphere_ratio > 0 && tilt >= 0.5 && sphere_explains_it()) {
     char buf[200];
     std::snprintf(buf, sizeof buf,
                   "a sphere explains %s of the points, the cylinder %s, and the normals tilt along the axis "
