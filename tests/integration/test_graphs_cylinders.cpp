@@ -303,6 +303,19 @@ TEST(FindCylinders, RealFramesOfRedCylinders) {
     }
     nlohmann::json rejected = nlohmann::json::array();
     for (const auto& r : out.output("rejected").get<gf::Rejections>().items) rejected.push_back(r.reason);
+    // The overlay of what the graph reported, to look at: build/accuracy/real/<frame>.png.
+    {
+      std::vector<gf::Cylinder> all;
+      for (std::size_t k = 0; k < cyl.size(); ++k) all.push_back(cyl.get<gf::Cylinder>(k));
+      gf::io::OverlayScene s;
+      s.camera = &seq.camera;
+      s.cylinders = &all;
+      s.rejected = &out.output("rejected").get<gf::Rejections>();
+      cv::Mat bgr;
+      cv::cvtColor(gf::io::draw_overlay(rgb.mat, s), bgr, cv::COLOR_RGB2BGR);
+      fs::create_directories(fs::path(GF_BINARY_DIR) / "accuracy" / "real");
+      EXPECT_TRUE(cv::imwrite(GF_BINARY_DIR "/accuracy/real/" + std::string(rc.set) + ".png", bgr));
+    }
     const bool holds = rc.cylinders < 0 ? t.found == t.required && t.false_pos == 0
                                         : int(cyl.size()) == rc.cylinders && radius_found;
     report[rc.set] = {{"holds", holds}, {"open", rc.open}, {"cylinders", fits}, {"rejected", rejected}};
