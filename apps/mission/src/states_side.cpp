@@ -161,9 +161,20 @@ Mission::Impl::Step Mission::Impl::side_face() {
 // a table or a lying object beside it: the rolled body reaches 0.35 m up and down), the nearest free pose
 // that still holds the object in the forward view: nearer the object in 0.1 m steps (up to
 // cfg.side_closer_max_m), 0.1 m to either side, then 0.1 m higher (the object stays within the image's
-// central region at these distances).
+// central region at these distances). Where all of those are blocked (a shelf or a table reaches under the
+// approach distance, the body's 0.7 m span does not fit there), the descent goes on nearer, in 0.1 m steps
+// down to a camera cfg.side_view_min_m from the object: first the forward camera looks at the space ahead
+// and below (from where the drone hovers, and from each pose it has come down to), which the downward scan
+// could not see under a shelf top or in front of a shelf's face; each step is flown only where the map
+// holds it free.
 Mission::Impl::Step Mission::Impl::side_descend() {
   std::string first;
+  auto descended = [&](double closer, double lateral, double raise) {
+    return Step{Outcome::Next,
+                fmt("descended to object height, %.1f m nearer, %.1f m aside and %.1f m higher than the "
+                    "approach pose (there: %s)",
+                    closer, lateral, raise, first.c_str())};
+  };
   for (double raise : {0.0, 0.1})
     for (double closer = 0; closer <= cfg.side_closer_max_m + 1e-9; closer += 0.1)
       for (double lateral : {0.0, 0.1, -0.1}) {
@@ -172,15 +183,50 @@ Mission::Impl::Step Mission::Impl::side_descend() {
         if (cfg.flight.use_map && moved && !flight.unsafe(side_pose(kPi / 2, 0)).empty()) continue;
         auto f = flight.fly_to(side_pose(kPi / 2, 0));
         if (f)
-          return {
-              Outcome::Next,
-              moved
-                  ? fmt("descended to object height, %.1f m nearer, %.1f m aside and %.1f m higher than the "
-                        "approach pose (there: %s)",
-                        closer, lateral, raise, first.c_str())
-                  : std::string("descended to object height")};
+          return moved ? descended(closer, lateral, raise)
+                       : Step{Outcome::Next, "descended to object height"};
         if (first.empty()) first = f.reason;
       }
+  if (cfg.flight.use_map) {
+    // Nearer than side_closer_max_m, down to the camera side_view_min_m from the object.
+    Eigen::Vector3d to = target - edge.approach.translation();
+    to.z() = 0;
+    const double nearest = to.norm() - cfg.side_view_min_m;
+    double at_closer = 0;  // where the drone hovers (at the climb height or lower): this much nearer
+    look();                // the forward view from the climb height: the space ahead and below it
+    for (double closer = 0; closer <= std::max(nearest, cfg.side_closer_max_m) + 1e-9; closer += 0.05) {
+      for (double raise : {0.0, 0.1})
+        for (double lateral : {0.0, 0.1, -0.1, 0.2, -0.2}) {
+          // (the poses tried above are not tried again)
+          const bool tried = closer <= cfg.side_closer_max_m + 1e-9 && std::abs(lateral) < 0.15 &&
+                             std::abs(std::remainder(closer, 0.1)) < 1e-6;
+          // (aside by no more than a quarter of the distance: the object stays in the image's central region)
+          if (tried || std::abs(lateral) > 0.25 * (to.norm() - closer)) continue;
+          side_raise = raise, side_closer = closer, side_lateral = lateral;
+          if (!flight.unsafe(side_pose(kPi / 2, 0)).empty()) continue;
+          if (flight.fly_to(side_pose(kPi / 2, 0))) return descended(closer, lateral, raise);
+        }
+      // Not yet: at this distance, come down as low as the map holds free (0.25 m steps above object
+      // height, else at the climb height) and look again from there.
+      side_lateral = 0, side_closer = closer;
+      for (double h = 0.25; h <= cfg.side_climb_m + 1e-9; h += 0.25) {
+        side_raise = h;
+        if (!flight.unsafe(side_pose(kPi / 2, 0)).empty() || !flight.fly_to(side_pose(kPi / 2, 0))) continue;
+        at_closer = closer;
+        look();
+        break;
+      }
+    }
+    // Back up to the climb height (where SIDE_FACE left the drone; else straight above where it is), from
+    // where LEAVE climbs out.
+    side_lateral = 0;
+    side_closer = 0, side_raise = 0;
+    if (at_closer > 0 && !flight.fly_to(side_pose(kPi / 2, cfg.side_climb_m))) {
+      side_closer = at_closer;
+      flight.fly_to(side_pose(kPi / 2, cfg.side_climb_m));
+    }
+    return refuse("no safe descent to the object: " + first);
+  }
   side_raise = side_closer = side_lateral = 0;
   return refuse("no safe descent to the object: " + first);
 }

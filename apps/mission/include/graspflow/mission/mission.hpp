@@ -97,6 +97,8 @@ struct MissionConfig {
   double budget_per_window_s = 150;    // the default budget's allowance per scan window
   double side_climb_m = 1.0;
   double side_closer_max_m = 0.2;  // SIDE_DESCEND may come this much nearer the object than the approach pose
+  double side_view_min_m =
+      0.45;  // ... and where that is blocked, on until the camera is this near the object
   double edge_view_offset_m = 0.15;  // SIDE_EDGE looks again from this far outwards of the object
   double d_max_m = 0.15;             // side-grasp feasibility (ground truth decision; the graph has its own)
   FlightConfig flight;               // the occupancy map and the planner (planner.hpp)
