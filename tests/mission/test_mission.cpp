@@ -338,6 +338,48 @@ TEST(MissionSide, ABlockedDescentTakesTheNearestFreePose) {
   EXPECT_TRUE(moved);
 }
 
+// A table 0.65 m high stands under the approach pose of a cylinder 0.10 m from a shelf's front edge: the
+// rolled body (0.35 m up and down from object height) meets its top at the approach distance and up to
+// 0.2 m nearer (and 0.1 m higher or aside), and the space under the table top, which the downward scan
+// cannot see, counts as blocked. The descent goes on nearer, looking forward from the poses it steps
+// down to, and finds the pose 0.3 m nearer (the camera 0.5 m from the object) free: grasped with perfect
+// odometry (before, refused with "no safe descent to the object"). With noisy odometry's 0.10 m clearance
+// no pose that keeps the camera 0.45 m from the object is free: refused, saying so. Never a collision.
+TEST(MissionSide, ADescentBlockedByATableGoesOnNearer) {
+  gf::sim::World w;
+  w.file = "<table under the approach>";
+  gf::sim::Shelf shelf;
+  shelf.center = {1.9, 0.2, 0.4};
+  shelf.size = {0.5, 1.2, 0.8};  // front edge at x = 1.65, top at 0.8 m
+  w.shelves.push_back(shelf);
+  gf::sim::Shelf table;
+  table.center = {0.80, -0.1, 0.325};
+  table.size = {0.50, 0.8, 0.65};  // x from 0.55 to 1.05: under the approach pose (camera at x 0.95)
+  w.shelves.push_back(table);
+  w.objects.push_back(cylinder("edge", {1.75, -0.1, 0.9}, true));  // 0.10 m from the front edge
+  w.drone.start = {0, 0, 0};
+  w.drone.scan_altitude_m = 1.8;
+  w.drone.scan_area = {0.3, -0.6, 2.2, 0.8};
+  for (auto odo : {Odometry::Perfect, Odometry::Noisy}) {
+    MissionConfig cfg;
+    cfg.drone.odometry = odo;
+    MissionReport r = Mission(w, cfg, *env().per).run();
+    EXPECT_EQ(r.collisions, 0) << to_string(odo);
+    const ObjectReport* can = find(r, "edge");
+    ASSERT_NE(can, nullptr) << to_string(odo);
+    if (odo == Odometry::Perfect) {
+      EXPECT_TRUE(can->grasped) << can->reason;
+      EXPECT_EQ(count(r.log, "SIDE_DESCEND", "SIDE_PLAN"), 1);
+      bool nearer = false;
+      for (const auto& line : r.log) nearer = nearer || line.find("0.3 m nearer") != std::string::npos;
+      EXPECT_TRUE(nearer);
+    } else if (!can->grasped) {
+      EXPECT_NE(can->reason.find("no safe descent"), std::string::npos) << can->reason;
+      EXPECT_NE(can->reason.find("down to a camera 0.45 m from it"), std::string::npos) << can->reason;
+    }
+  }
+}
+
 TEST(MissionCli, UsageErrorsAndWorldRejection) {
   const std::string cli = GF_CLI;
   auto rc = [&](const std::string& args) {

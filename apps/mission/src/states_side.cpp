@@ -192,8 +192,9 @@ Mission::Impl::Step Mission::Impl::side_descend() {
     Eigen::Vector3d to = target - edge.approach.translation();
     to.z() = 0;
     const double nearest = to.norm() - cfg.side_view_min_m;
-    double at_closer = 0;  // where the drone hovers (at the climb height or lower): this much nearer
-    look();                // the forward view from the climb height: the space ahead and below it
+    std::string nearest_why;  // why the nearest pose straight ahead is not flown
+    double at_closer = 0;     // where the drone hovers (at the climb height or lower): this much nearer
+    look();                   // the forward view from the climb height: the space ahead and below it
     for (double closer = 0; closer <= std::max(nearest, cfg.side_closer_max_m) + 1e-9; closer += 0.05) {
       for (double raise : {0.0, 0.1})
         for (double lateral : {0.0, 0.1, -0.1, 0.2, -0.2}) {
@@ -203,7 +204,10 @@ Mission::Impl::Step Mission::Impl::side_descend() {
           // (aside by no more than a quarter of the distance: the object stays in the image's central region)
           if (tried || std::abs(lateral) > 0.25 * (to.norm() - closer)) continue;
           side_raise = raise, side_closer = closer, side_lateral = lateral;
-          if (!flight.unsafe(side_pose(kPi / 2, 0)).empty()) continue;
+          const std::string u = flight.unsafe(side_pose(kPi / 2, 0));
+          if (raise == 0 && lateral == 0)
+            nearest_why = fmt("%.2f m nearer: ", closer) + (u.empty() ? "no flight" : u);
+          if (!u.empty()) continue;
           if (flight.fly_to(side_pose(kPi / 2, 0))) return descended(closer, lateral, raise);
         }
       // Not yet: at this distance, come down as low as the map holds free (0.25 m steps above object
@@ -225,7 +229,8 @@ Mission::Impl::Step Mission::Impl::side_descend() {
       side_closer = at_closer;
       flight.fly_to(side_pose(kPi / 2, cfg.side_climb_m));
     }
-    return refuse("no safe descent to the object: " + first);
+    return refuse("no safe descent to the object: " + first +
+                  fmt("; down to a camera %.2f m from it, ", cfg.side_view_min_m) + nearest_why);
   }
   side_raise = side_closer = side_lateral = 0;
   return refuse("no safe descent to the object: " + first);
