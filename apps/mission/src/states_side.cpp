@@ -162,11 +162,13 @@ Mission::Impl::Step Mission::Impl::side_face() {
 // that still holds the object in the forward view: nearer the object in 0.1 m steps (up to
 // cfg.side_closer_max_m), 0.1 m to either side, then 0.1 m higher (the object stays within the image's
 // central region at these distances). Where all of those are blocked (a shelf or a table reaches under the
-// approach distance, the body's 0.7 m span does not fit there), the descent goes on nearer, in 0.1 m steps
-// down to a camera cfg.side_view_min_m from the object: first the forward camera looks at the space ahead
-// and below (from where the drone hovers, and from each pose it has come down to), which the downward scan
-// could not see under a shelf top or in front of a shelf's face; each step is flown only where the map
-// holds it free.
+// approach pose or beside it, and the rolled body's 0.7 m span does not fit there), the descent goes on
+// nearer, in 0.05 m steps, until the camera is cfg.side_view_min_m from the object (nearer, the forward view
+// cuts the object or fits it badly), and up to 0.2 m aside (at most a quarter of the distance): the forward
+// camera first looks at the space ahead and below from the climb height, and at each distance the drone
+// comes down as low as the map holds free and looks again (the downward scan cannot see under a shelf top
+// or the floor in front of a shelf's face). Each pose is flown only where the map holds it free at the
+// planner's clearance; after a refusal LEAVE climbs out from wherever the descent stopped.
 Mission::Impl::Step Mission::Impl::side_descend() {
   std::string first;
   auto descended = [&](double closer, double lateral, double raise) {
