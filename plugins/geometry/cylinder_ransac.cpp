@@ -39,8 +39,9 @@ class CylinderRansacNode final : public Stage {
                    "refinement skips inliers this close to an end (rims, lids)");
     c.param_double("min_normal_turn", 0.5, 0, 1, "",
                    "normals turning slower than this x their points around the axis: flat faces (a box)");
-    c.param_double("max_taper_m", 0.003, 0, 1, "m",
-                   "the radius changing more than this along the axis: a bowl, not a cylinder (0 = no test)");
+    c.param_double(
+        "max_taper_m", 0.003, 0, 1, "m",
+        "the radius changing more than this along the axis: a bowl or a ball, not a cylinder (0 = no test)");
     c.param_double("sphere_ratio", 1.0, 0, 100, "",
                    "a sphere explaining >= this x the cylinder's points: refused as a sphere (0 = no test)");
     return c;

@@ -204,6 +204,8 @@ struct Mission::Impl {
   Step side_roll();
   Step side_face();
   Step side_descend();
+  Step side_descend_nearer(const std::string& first);
+  Step descended(double closer, double lateral, double raise, const std::string& there);
   Step side_plan();
 
   // states_end.cpp

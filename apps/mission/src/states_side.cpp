@@ -171,12 +171,6 @@ Mission::Impl::Step Mission::Impl::side_face() {
 // planner's clearance; after a refusal LEAVE climbs out from wherever the descent stopped.
 Mission::Impl::Step Mission::Impl::side_descend() {
   std::string first;
-  auto descended = [&](double closer, double lateral, double raise) {
-    return Step{Outcome::Next,
-                fmt("descended to object height, %.1f m nearer, %.1f m aside and %.1f m higher than the "
-                    "approach pose (there: %s)",
-                    closer, lateral, raise, first.c_str())};
-  };
   for (double raise : {0.0, 0.1})
     for (double closer = 0; closer <= cfg.side_closer_max_m + 1e-9; closer += 0.1)
       for (double lateral : {0.0, 0.1, -0.1}) {
@@ -185,57 +179,66 @@ Mission::Impl::Step Mission::Impl::side_descend() {
         if (cfg.flight.use_map && moved && !flight.unsafe(side_pose(kPi / 2, 0)).empty()) continue;
         auto f = flight.fly_to(side_pose(kPi / 2, 0));
         if (f)
-          return moved ? descended(closer, lateral, raise)
+          return moved ? descended(closer, lateral, raise, first)
                        : Step{Outcome::Next, "descended to object height"};
         if (first.empty()) first = f.reason;
       }
-  if (cfg.flight.use_map) {
-    // Nearer than side_closer_max_m, down to the camera side_view_min_m from the object.
-    Eigen::Vector3d to = target - edge.approach.translation();
-    to.z() = 0;
-    const double nearest = to.norm() - cfg.side_view_min_m;
-    std::string nearest_why;  // why the nearest pose straight ahead is not flown
-    double at_closer = 0;     // where the drone hovers (at the climb height or lower): this much nearer
-    look();                   // the forward view from the climb height: the space ahead and below it
-    for (double closer = 0; closer <= std::max(nearest, cfg.side_closer_max_m) + 1e-9; closer += 0.05) {
-      for (double raise : {0.0, 0.1})
-        for (double lateral : {0.0, 0.1, -0.1, 0.2, -0.2}) {
-          // (the poses tried above are not tried again)
-          const bool tried = closer <= cfg.side_closer_max_m + 1e-9 && std::abs(lateral) < 0.15 &&
-                             std::abs(std::remainder(closer, 0.1)) < 1e-6;
-          // (aside by no more than a quarter of the distance: the object stays in the image's central region)
-          if (tried || std::abs(lateral) > 0.25 * (to.norm() - closer)) continue;
-          side_raise = raise, side_closer = closer, side_lateral = lateral;
-          const std::string u = flight.unsafe(side_pose(kPi / 2, 0));
-          if (raise == 0 && lateral == 0)
-            nearest_why = fmt("%.2f m nearer: ", closer) + (u.empty() ? "no flight" : u);
-          if (!u.empty()) continue;
-          if (flight.fly_to(side_pose(kPi / 2, 0))) return descended(closer, lateral, raise);
-        }
-      // Not yet: at this distance, come down as low as the map holds free (0.25 m steps above object
-      // height, else at the climb height) and look again from there.
-      side_lateral = 0, side_closer = closer;
-      for (double h = 0.25; h <= cfg.side_climb_m + 1e-9; h += 0.25) {
-        side_raise = h;
-        if (!flight.unsafe(side_pose(kPi / 2, 0)).empty() || !flight.fly_to(side_pose(kPi / 2, 0))) continue;
-        at_closer = closer;
-        look();
-        break;
-      }
-    }
-    // Back up to the climb height (where SIDE_FACE left the drone; else straight above where it is), from
-    // where LEAVE climbs out.
-    side_lateral = 0;
-    side_closer = 0, side_raise = 0;
-    if (at_closer > 0 && !flight.fly_to(side_pose(kPi / 2, cfg.side_climb_m))) {
-      side_closer = at_closer;
-      flight.fly_to(side_pose(kPi / 2, cfg.side_climb_m));
-    }
-    return refuse("no safe descent to the object: " + first +
-                  fmt("; down to a camera %.2f m from it, ", cfg.side_view_min_m) + nearest_why);
-  }
+  if (cfg.flight.use_map) return side_descend_nearer(first);
   side_raise = side_closer = side_lateral = 0;
   return refuse("no safe descent to the object: " + first);
+}
+Mission::Impl::Step Mission::Impl::descended(double closer, double lateral, double raise,
+                                             const std::string& there) {
+  return {Outcome::Next, fmt("descended to object height, %.1f m nearer, %.1f m aside and %.1f m higher than "
+                             "the approach pose (there: %s)",
+                             closer, lateral, raise, there.c_str())};
+}
+// SIDE_DESCEND where every pose near the approach pose is blocked: nearer than side_closer_max_m, down to
+// the camera side_view_min_m from the object, looking forward on the way (see above). `first` says why the
+// approach pose itself was not flown.
+Mission::Impl::Step Mission::Impl::side_descend_nearer(const std::string& first) {
+  Eigen::Vector3d to = target - edge.approach.translation();
+  to.z() = 0;
+  const double nearest = to.norm() - cfg.side_view_min_m;
+  std::string nearest_why;  // why the nearest pose straight ahead is not flown
+  double at_closer = 0;     // where the drone hovers (at the climb height or lower): this much nearer
+  look();                   // the forward view from the climb height: the space ahead and below it
+  for (double closer = 0; closer <= std::max(nearest, cfg.side_closer_max_m) + 1e-9; closer += 0.05) {
+    for (double raise : {0.0, 0.1})
+      for (double lateral : {0.0, 0.1, -0.1, 0.2, -0.2}) {
+        // (the poses side_descend tried are not tried again)
+        const bool tried = closer <= cfg.side_closer_max_m + 1e-9 && std::abs(lateral) < 0.15 &&
+                           std::abs(std::remainder(closer, 0.1)) < 1e-6;
+        // (aside by no more than a quarter of the distance: the object stays in the image's central region)
+        if (tried || std::abs(lateral) > 0.25 * (to.norm() - closer)) continue;
+        side_raise = raise, side_closer = closer, side_lateral = lateral;
+        const std::string u = flight.unsafe(side_pose(kPi / 2, 0));
+        if (raise == 0 && lateral == 0)
+          nearest_why = fmt("%.2f m nearer: ", closer) + (u.empty() ? "no flight" : u);
+        if (!u.empty()) continue;
+        if (flight.fly_to(side_pose(kPi / 2, 0))) return descended(closer, lateral, raise, first);
+      }
+    // Not yet: at this distance, come down as low as the map holds free (0.25 m steps above object
+    // height, else at the climb height) and look again from there.
+    side_lateral = 0, side_closer = closer;
+    for (double h = 0.25; h <= cfg.side_climb_m + 1e-9; h += 0.25) {
+      side_raise = h;
+      if (!flight.unsafe(side_pose(kPi / 2, 0)).empty() || !flight.fly_to(side_pose(kPi / 2, 0))) continue;
+      at_closer = closer;
+      look();
+      break;
+    }
+  }
+  // Back up to the climb height (where SIDE_FACE left the drone; else straight above where it is), from
+  // where LEAVE climbs out.
+  side_lateral = 0;
+  side_closer = 0, side_raise = 0;
+  if (at_closer > 0 && !flight.fly_to(side_pose(kPi / 2, cfg.side_climb_m))) {
+    side_closer = at_closer;
+    flight.fly_to(side_pose(kPi / 2, cfg.side_climb_m));
+  }
+  return refuse("no safe descent to the object: " + first +
+                fmt("; down to a camera %.2f m from it, ", cfg.side_view_min_m) + nearest_why);
 }
 
 Mission::Impl::Step Mission::Impl::side_plan() {

@@ -562,7 +562,7 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
     char buf[200];
     std::snprintf(buf, sizeof buf,
                   "the radius changes by %.1f mm along the axis > max_taper_m %.1f mm (a can's wall is "
-                  "straight): a bowl, not a cylinder",
+                  "straight): a bowl or a ball, not a cylinder",
                   1e3 * taper, 1e3 * cfg.max_taper_m);
     out.reason = buf;
   } else if (share < cfg.min_inlier_ratio) {
