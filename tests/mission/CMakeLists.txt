@@ -9,7 +9,14 @@ if(TARGET graspflow_stages_sim AND TARGET graspflow_stages_grasp)
   endforeach()
   # The object memory (tracks) and the state table's termination argument (seconds).
   graspflow_test(test_memory SOURCES test_memory.cpp LIBS graspflow_mission LABELS mission)
-  graspflow_test(test_mission SOURCES test_mission.cpp LIBS graspflow_mission LABELS mission TIMEOUT 900)
+  # Under ASan + UBSan (-O1) the suite's missions fly ~9x slower: 975 s measured on 2 cores, 702 s of it the
+  # property test over generated worlds.
+  set(mission_timeout 900)
+  if(CMAKE_CXX_FLAGS MATCHES "sanitize")
+    set(mission_timeout 2400)
+  endif()
+  graspflow_test(test_mission SOURCES test_mission.cpp LIBS graspflow_mission LABELS mission
+                 TIMEOUT ${mission_timeout})
   target_compile_definitions(test_mission PRIVATE GF_CLI="$<TARGET_FILE:graspflow>")
   add_dependencies(test_mission graspflow)
   graspflow_test(test_eval SOURCES test_eval.cpp LIBS graspflow_mission LABELS mission TIMEOUT 1200)
