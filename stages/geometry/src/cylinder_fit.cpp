@@ -528,16 +528,21 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
     const double var = stt - st * st / std::max(1.0, m);
     if (m >= 3 && var > 0) tilt = best.r * (stn - st * sn / m) / var;
   }
-  // The outer wall only: axial position along the output axis and residual of each inlier whose normal
-  // faces out of the axis (not the support under a lying can, nor a mug's inside).
-  std::vector<double> t_out, res_out;
-  for (std::size_t i = 0; i < inliers.size(); ++i) {
-    const Eigen::Vector3d q = P[inliers[i]] - best.c;
-    if (N[inliers[i]].dot(q - q.dot(best.a) * best.a) <= 0) continue;
-    t_out.push_back(sign * ts[i]);
-    res_out.push_back(res[i]);
-  }
-  const double taper = radius_change_along_axis(t_out, res_out, tmin, tmax, cfg.end_trim_m);
+  // The taper, on the outer wall only: axial position along the output axis and residual of each inlier
+  // whose normal faces out of the axis (not the support under a lying can, nor a mug's inside). Measured
+  // only where its verdict counts, after the tests before it.
+  double taper = 0;
+  auto tapers = [&] {
+    std::vector<double> t_out, res_out;
+    for (std::size_t i = 0; i < inliers.size(); ++i) {
+      const Eigen::Vector3d q = P[inliers[i]] - best.c;
+      if (N[inliers[i]].dot(q - q.dot(best.a) * best.a) <= 0) continue;
+      t_out.push_back(sign * ts[i]);
+      res_out.push_back(res[i]);
+    }
+    taper = radius_change_along_axis(t_out, res_out, tmin, tmax, cfg.end_trim_m);
+    return taper > cfg.max_taper_m;
+  };
   if (arc_deg < cfg.min_arc_deg) {
     out.reason = "inlier normals cover " + std::to_string(int(arc_deg)) +
                  " deg around the axis < min_arc_deg " + std::to_string(int(cfg.min_arc_deg)) +
@@ -558,7 +563,7 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
                   pct(double(sph_sample) / double(sample.size())).c_str(),
                   pct(double(cyl_sample) / double(sample.size())).c_str(), tilt);
     out.reason = buf;
-  } else if (cfg.max_taper_m > 0 && taper > cfg.max_taper_m) {
+  } else if (cfg.max_taper_m > 0 && tapers()) {
     char buf[200];
     std::snprintf(buf, sizeof buf,
                   "the radius changes by %.1f mm along the axis > max_taper_m %.1f mm (a can's wall is "
