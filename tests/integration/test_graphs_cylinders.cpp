@@ -246,14 +246,13 @@ const RealCase kReal[] = {
     {"ycbv_0050_soup", -1, 0,
      "the part-hidden can is fitted at 40.3 mm (true 33.1): its Xtion depth is flatter than the can (the "
      "normals agree with 40 mm, the 70-degree visible arc cannot tell)"},
-    {"ycbv_0001_chefcan", -1, 0,
-     "the rounded vertical edge of the red cracker box is accepted as a 17.9 mm cylinder"},
+    {"ycbv_0001_chefcan", -1, 0, ""},  // the box's rounded edge (a 17.9 mm fit) refused by tangent_faces
     {"ycbv_0049_bowl", -1, 0, ""},
     {"ycbv_0000_mug", -1, 0,
      "held out: the mug, partly hidden by a red foam brick, is refused (inlier share 0.36)"},
     {"uois_image_0000", 1, 0.0331,
-     "the soup can is found (32.2 mm), but the orange drill's motor housing and base are reported as "
-     "cylinders"},
+     "the soup can is found (32.2 mm), but the orange drill's motor housing is reported as a cylinder "
+     "(29.3 mm; its base is refused by tangent_faces)"},
     {"uois_image_0003", 1, 0.0331, "the soup can standing on another can is refused (inlier share 0.42)"},
     {"nv6dof_red_mug", 1, 0, ""},
     {"nv6dof_cylinder", 1, 0, ""},
@@ -344,7 +343,7 @@ TEST(FindCylinders, RealFramesOfRedCylinders) {
   for (const auto& f : report["uois_image_0000"]["cylinders"])
     can = can || std::abs(f["radius_m"].get<double>() - 0.0331) <= 0.006;
   EXPECT_TRUE(can) << "the soup can of uois_image_0000 is not found at 33.1 +- 6 mm";
-  EXPECT_GE(asserted, 5);  // the five that hold today
+  EXPECT_GE(asserted, 6);  // the six that hold today
   EXPECT_EQ(open_now_holds, 0) << "a case on the open list holds now: update kReal";
 }
 

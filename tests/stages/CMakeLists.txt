@@ -16,6 +16,7 @@ graspflow_test(test_select SOURCES test_select.cpp LIBS graspflow_stages_vision)
 # geometry_synth.hpp renders analytic depth scenes (floor, boxes, cylinders) for these tests.
 graspflow_test(test_cylinder_fit SOURCES test_cylinder_fit.cpp LIBS graspflow_stages_geometry graspflow_stages_sim ${PCL_LIBRARIES})
 graspflow_test(test_cylinder_shapes SOURCES test_cylinder_shapes.cpp LIBS graspflow_stages_geometry ${PCL_LIBRARIES})
+graspflow_test(test_tangent_face SOURCES test_tangent_face.cpp LIBS graspflow_stages_geometry)
 graspflow_test(test_back_project SOURCES test_back_project.cpp LIBS graspflow_stages_geometry)
 graspflow_test(test_centroid SOURCES test_centroid.cpp LIBS graspflow_stages_geometry)
 graspflow_test(test_normals SOURCES test_normals.cpp LIBS graspflow_stages_geometry)

@@ -1,6 +1,7 @@
 // Analytic RGB-D scenes for the geometry tests (owner: geometry): a pinhole camera looking at a floor
-// plane, boxes (yawed about z) and finite cylinders, solved per pixel in closed form (double precision),
-// so depth is exact to float precision. Also the blob of a rendered object and gaussian depth noise.
+// plane, boxes (yawed about z, edges sharp or rounded) and finite cylinders, solved per pixel in closed form
+// (double precision), so depth is exact to float precision. Also the blob of a rendered object and gaussian
+// depth noise.
 #pragma once
 
 #include <algorithm>
@@ -29,6 +30,7 @@ struct Box {
   Eigen::Vector3d half;  // half extents along the box's own axes
   double yaw_rad = 0;
   Eigen::Matrix3d tilt = Eigen::Matrix3d::Identity();  // box axes = Rz(yaw) * tilt
+  double round = 0;  // > 0: the four edges along the box's own z are rounded with this radius
 };
 struct Sphere {
   Eigen::Vector3d center;
@@ -86,7 +88,31 @@ inline double hit_cylinder(const Cyl& c, const Eigen::Vector3d& o, const Eigen::
   return best;
 }
 
+inline double hit_box(const Box& b, const Eigen::Vector3d& o, const Eigen::Vector3d& d);
+
+// A box with rounded z edges: the union of two boxes narrowed by the radius and the four edge cylinders.
+inline double hit_rounded_box(const Box& b, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(b.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix() * b.tilt;
+  Box bx = b, by = b;
+  bx.round = by.round = 0;
+  bx.half.x() -= b.round;
+  by.half.y() -= b.round;
+  double best = std::min(hit_box(bx, o, d), hit_box(by, o, d));
+  for (double sx : {-1.0, 1.0})
+    for (double sy : {-1.0, 1.0}) {
+      Cyl c;
+      c.center = b.center + R * Eigen::Vector3d(sx * (b.half.x() - b.round), sy * (b.half.y() - b.round), 0);
+      c.axis = R.col(2);
+      c.radius = b.round;
+      c.length = 2 * b.half.z();
+      best = std::min(best, hit_cylinder(c, o, d));
+    }
+  return best;
+}
+
 inline double hit_box(const Box& b, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+  if (b.round > 0) return hit_rounded_box(b, o, d);
   const Eigen::Matrix3d R =
       Eigen::AngleAxisd(b.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix() * b.tilt;
   const Eigen::Vector3d ol = R.transpose() * (o - b.center), dl = R.transpose() * d;
