@@ -25,6 +25,10 @@
 // the next, keyed by the frame); a serial filter runs one frame after the other (keyed by the filter); what
 // the caller wrote before the pipeline is seen by every filter, and what the filters wrote is seen by the
 // caller after it returns. Races between two frames in parallel filters stay visible. No-ops otherwise.
+// Each filter acquires before it reads anything its closure holds (reading a capture is itself a read of
+// what the caller wrote): the source filter on a key at a fixed address (so that two streams started at
+// once order their callers before both sources: the one ordering this adds that TBB does not promise),
+// the other filters on their frame, which is their argument.
 #if defined(__SANITIZE_THREAD__)
 extern "C" void __tsan_acquire(void* addr);
 extern "C" void __tsan_release(void* addr);
@@ -43,6 +47,10 @@ struct TsanReleaseOnExit {  // also when a stage throws out of a filter
 #define GF_TSAN_ACQUIRE(p) ((void)0)
 #define GF_TSAN_RELEASE(p) ((void)0)
 #endif
+
+namespace {
+[[maybe_unused]] char g_tsan_pipeline_start = 0;  // the source filter's key (see the top)
+}  // namespace
 
 namespace gf {
 
@@ -665,8 +673,7 @@ RunSummary Graph::stream(const StreamOptions& options, const std::function<void(
         segs.push_back({k, k + 1, serial});
     }
     tbb::task_arena arena(threads);
-    char before = 0, after = 0, source_order = 0, delivery_order = 0;  // TSan keys (see the top)
-    GF_TSAN_RELEASE(&before);
+    char after = 0, source_order = 0, delivery_order = 0;  // TSan keys (see the top)
     struct AcquireAfter {  // on return and when a stage error leaves the pipeline
       char* key;
       ~AcquireAfter() { GF_TSAN_ACQUIRE(key); }
@@ -674,8 +681,8 @@ RunSummary Graph::stream(const StreamOptions& options, const std::function<void(
     arena.execute([&] {
       tbb::filter<void, FrameState*> chain = tbb::make_filter<void, FrameState*>(
           tbb::filter_mode::serial_in_order, [&](tbb::flow_control& fc) -> FrameState* {
+            GF_TSAN_ACQUIRE(&g_tsan_pipeline_start);
             GF_TSAN_RELEASE_ON_EXIT(&after);
-            GF_TSAN_ACQUIRE(&before);
             GF_TSAN_ACQUIRE(&source_order);
             FrameState* f = produce();
             if (!f) fc.stop();
@@ -690,10 +697,9 @@ RunSummary Graph::stream(const StreamOptions& options, const std::function<void(
         char* key = s.serial ? order[k].get() : nullptr;
         chain = chain & tbb::make_filter<FrameState*, FrameState*>(
                             s.serial ? tbb::filter_mode::serial_in_order : tbb::filter_mode::parallel,
-                            [&g, &before, &after, s, key](FrameState* f) {
-                              GF_TSAN_RELEASE_ON_EXIT(&after);
-                              GF_TSAN_ACQUIRE(&before);
+                            [&g, &after, s, key](FrameState* f) {
                               GF_TSAN_ACQUIRE(f);
+                              GF_TSAN_RELEASE_ON_EXIT(&after);
                               if (key) GF_TSAN_ACQUIRE(key);
                               g.run_range(s.from, s.to, *f);
                               if (key) GF_TSAN_RELEASE(key);
@@ -701,18 +707,18 @@ RunSummary Graph::stream(const StreamOptions& options, const std::function<void(
                               return f;
                             });
       }
-      tbb::parallel_pipeline(
-          std::size_t(tokens),
+      const tbb::filter<void, void> all =
           chain & tbb::make_filter<FrameState*, void>(tbb::filter_mode::serial_in_order, [&](FrameState* f) {
-            GF_TSAN_RELEASE_ON_EXIT(&after);
-            GF_TSAN_ACQUIRE(&before);
             GF_TSAN_ACQUIRE(f);
+            GF_TSAN_RELEASE_ON_EXIT(&after);
             GF_TSAN_ACQUIRE(&delivery_order);
             finish_frame(f);
             GF_TSAN_RELEASE(&delivery_order);
-          }));
+          });
+      GF_TSAN_RELEASE(&g_tsan_pipeline_start);  // every filter (its closure) is built
+      tbb::parallel_pipeline(std::size_t(tokens), all);
     });
-    (void)before, (void)source_order, (void)delivery_order, (void)acquire_after;
+    (void)source_order, (void)delivery_order, (void)acquire_after;
   }
   g.finish(deliver, sum, delivered_index);
   sum.frames = produced.load();
