@@ -44,6 +44,22 @@ find_package(PCL 1.13 REQUIRED COMPONENTS common io kdtree search features sampl
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(GraspflowPlugin)
 
+# ROS 1 (plugins/ros, `graspflow convert`, `graspflow ros`): on by default when Debian's ROS packages are there.
+include(GraspflowRos)
+option(GRASPFLOW_WITH_ROS "Build the ROS 1 plugin (rosbag_source, ros_source) and `graspflow ros`/`convert`"
+       ${GRASPFLOW_ROS_FOUND})
+if(GRASPFLOW_WITH_ROS AND NOT GRASPFLOW_ROS_FOUND)
+  message(FATAL_ERROR "GRASPFLOW_WITH_ROS is ON but roscpp/rosbag_storage/... were not found by pkg-config "
+                      "(install them with `make deps`)")
+endif()
+if(GRASPFLOW_WITH_ROS)
+  message(STATUS "graspflow: ROS 1 support ON (roscpp ${GF_ROS_roscpp_VERSION}, rosbag_storage "
+                 "${GF_ROS_rosbag_storage_VERSION})")
+else()
+  message(STATUS "graspflow: ROS 1 support OFF (roscpp, rosbag_storage and the message packages not found; "
+                 "`make deps` installs them)")
+endif()
+
 add_subdirectory(core)
 add_subdirectory(stages)
 add_subdirectory(plugins)

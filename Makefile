@@ -27,7 +27,10 @@ export CCACHE_NOHASHDIR := 1
 DEB_PACKAGES := build-essential cmake ninja-build pkg-config git \
   libopencv-dev libpcl-dev libeigen3-dev libtbb-dev nlohmann-json3-dev libcli11-dev \
   libgtest-dev libgmock-dev libbenchmark-dev python3-matplotlib python3-numpy python3-pil clang libclang-rt-14-dev clang-format graphviz \
-  liboctomap-dev libompl-dev ccache slurm-wlm munge
+  liboctomap-dev libompl-dev ccache slurm-wlm munge \
+  libroscpp-dev librosbag-storage-dev libstd-msgs-dev libsensor-msgs-dev libgeometry-msgs-dev \
+  libtf2-dev libtf2-ros-dev libtf2-msgs-dev libvisualization-msgs-dev libdiagnostic-msgs-dev \
+  python3-roslaunch python3-rostopic
 
 .PHONY: all deps configure build demo test check asan tsan fuzz soak bench install format clean
 

@@ -9,7 +9,7 @@ set_target_properties(graspflow_types PROPERTIES EXPORT_NAME types)
 install(TARGETS graspflow_types graspflow_stage_types EXPORT graspflowTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY types/include/graspflow DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
-foreach(plugin vision geometry grasp io sim)
+foreach(plugin vision geometry grasp io sim ros)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${plugin}/CMakeLists.txt)
     add_subdirectory(${plugin})
   endif()

@@ -24,9 +24,11 @@ std::string pick_source(const std::string& path, std::vector<Diagnostic>& diags)
   auto ext = fs::path(path).extension().string();
   if (ext == ".pcd") return "pcd_source";
   if (ext == ".json") return "sim_source";
+  if (ext == ".bag") return "rosbag_source";
   diags.push_back(
       {path, "--stream", "",
-       "cannot tell what this is: expected a TUM RGB-D folder, a .pcd file or folder, or a world .json; "
+       "cannot tell what this is: expected a TUM RGB-D folder, a .pcd file or folder, a ROS 1 .bag, or a "
+       "world .json; "
        "name the source with --source STAGE"});
   return "";
 }
@@ -42,7 +44,7 @@ void bind_stream(GraphSpec& spec, const std::string& path, const std::string& so
     }
   std::string stage = source_stage.empty() ? pick_source(path, diags) : source_stage;
   if (stage.empty()) return;
-  for (const char* plugin : {"io", "sim"}) {
+  for (const char* plugin : {"io", "sim", "ros"}) {
     if (reg.find(stage) && reg.find("sync")) break;
     if (!loader.find(plugin).empty()) {
       try {

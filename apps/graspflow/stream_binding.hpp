@@ -11,7 +11,8 @@
 namespace gf::cli {
 
 // The source stage for PATH: a folder with rgb.txt/depth.txt -> tum_source; a .pcd file or a folder of them
-// -> pcd_source; a .json world -> sim_source. Empty (and a diagnostic) when nothing fits.
+// -> pcd_source; a .json world -> sim_source; a .bag -> rosbag_source (plugin `ros`). Empty (and a
+// diagnostic) when nothing fits.
 std::string pick_source(const std::string& path, std::vector<Diagnostic>& diags);
 
 // Adds node `source` (and `sync`) to `spec`, rewires graph inputs to them and clears spec.inputs.
