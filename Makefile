@@ -30,7 +30,8 @@ DEB_PACKAGES := build-essential cmake ninja-build pkg-config git \
   liboctomap-dev libompl-dev ccache slurm-wlm munge \
   libroscpp-dev librosbag-storage-dev libstd-msgs-dev libsensor-msgs-dev libgeometry-msgs-dev \
   libtf2-dev libtf2-ros-dev libtf2-msgs-dev libvisualization-msgs-dev libdiagnostic-msgs-dev \
-  python3-roslaunch python3-rostopic
+  python3-roslaunch python3-rostopic python3-sensor-msgs python3-geometry-msgs python3-tf2-msgs \
+  python3-visualization-msgs python3-diagnostic-msgs
 
 .PHONY: all deps configure build demo test check asan tsan fuzz soak bench install format clean
 

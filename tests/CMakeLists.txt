@@ -35,7 +35,7 @@ function(graspflow_bench name)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endfunction()
 
-foreach(area core stages plugins io sim integration accuracy mission slurm fuzz bench install)
+foreach(area core stages plugins io ros sim integration accuracy mission slurm fuzz bench install)
   # tests/bench holds only benchmarks: the sanitizer presets (GRASPFLOW_BUILD_BENCH OFF) skip it, as
   # sim/ and mission/ skip theirs.
   if(area STREQUAL "bench" AND NOT GRASPFLOW_BUILD_BENCH)
