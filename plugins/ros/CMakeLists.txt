@@ -8,12 +8,13 @@ if(NOT GRASPFLOW_WITH_ROS)
   return()
 endif()
 
-add_library(graspflow_ros_bridge STATIC bridge/src/bag.cpp bridge/src/convert.cpp)
+# Shared, so that the program and the plugin share one node, one stop flag (node.hpp).
+add_library(graspflow_ros_bridge SHARED bridge/src/bag.cpp bridge/src/convert.cpp bridge/src/node.cpp)
 target_include_directories(graspflow_ros_bridge PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/bridge/include)
 target_link_libraries(graspflow_ros_bridge PUBLIC graspflow_stage_types graspflow_stages_io opencv_core
                                            PRIVATE PkgConfig::GF_ROS opencv_imgproc)
-set_target_properties(graspflow_ros_bridge PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON
-                                                      POSITION_INDEPENDENT_CODE ON)
+set_target_properties(graspflow_ros_bridge PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
+install(TARGETS graspflow_ros_bridge LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
-graspflow_add_plugin(ros SOURCES plugin.cpp rosbag_source.cpp
+graspflow_add_plugin(ros SOURCES plugin.cpp rosbag_source.cpp ros_source.cpp
   LIBRARIES graspflow_types graspflow_ros_bridge)

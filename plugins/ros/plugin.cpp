@@ -9,6 +9,7 @@ void register_ros_source(Registry& r);
 
 static void register_ros(gf::Registry* r) {
   gf::register_rosbag_source(*r);
+  gf::register_ros_source(*r);
 }
 
 GF_PLUGIN("ros", "0.1.0", register_ros)

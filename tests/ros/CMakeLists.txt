@@ -7,3 +7,10 @@ graspflow_test(test_rosbag SOURCES test_rosbag.cpp LIBS nlohmann_json::nlohmann_
                LABELS ros TIMEOUT 300)
 add_dependencies(test_rosbag graspflow graspflow_io graspflow_ros graspflow_vision graspflow_geometry
                  graspflow_grasp)
+
+# A real master, rosbag play and the node in a private network namespace (needs root or user namespaces;
+# exit 77 = skipped only when a daemon cannot start here).
+add_test(NAME test_ros_node COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_ros_node.sh ${PROJECT_BINARY_DIR}
+                                    ${PROJECT_SOURCE_DIR})
+set_tests_properties(test_ros_node PROPERTIES TIMEOUT 180 LABELS ros SKIP_RETURN_CODE 77
+                                              ENVIRONMENT "GRASPFLOW_PLUGIN_PATH=")

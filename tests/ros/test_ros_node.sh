@@ -1,0 +1,114 @@
+#!/bin/bash
+# The node on a real master: in a private network namespace (nothing listens beyond its loopback), a
+# roscore, `graspflow ros graphs/top_grasp.json`, a Python subscriber of the node's grasps, and `rosbag
+# play --wait-for-subscribers` of a simulated recording converted to a bag. The subscriber must receive
+# every grasp, equal (stamp, position, orientation) to `graspflow run` on the same bag, and the node's own
+# outputs.jsonl must equal run's line for line. Every process is stopped by its PID (trap). Exit 77 (ctest:
+# skipped) only when a daemon cannot start here, with its log printed.
+#   test_ros_node.sh BUILD_DIR SOURCE_DIR
+set -u
+BUILD=$(cd "$1" && pwd)
+SRC=$(cd "$2" && pwd)
+if [ "${GF_IN_NETNS:-}" != 1 ]; then
+  if ! unshare -n true 2>/dev/null; then
+    echo "SKIP: cannot make a private network namespace here (unshare -n: $(unshare -n true 2>&1))"
+    exit 77
+  fi
+  exec unshare -n env GF_IN_NETNS=1 bash "$0" "$@"
+fi
+ip link set lo up || { echo "SKIP: cannot bring up loopback in the namespace"; exit 77; }
+
+G=$BUILD/bin/graspflow
+PY=/usr/bin/python3
+W=$(mktemp -d /tmp/gf_ros_node.XXXXXX)
+PORT=11391
+export ROS_MASTER_URI=http://127.0.0.1:$PORT ROS_IP=127.0.0.1 ROS_HOME=$W/ros_home ROS_LOG_DIR=$W/ros_log
+export GRASPFLOW_PLUGIN_PATH=
+PIDS=()
+cleanup() {
+  local p
+  for p in "${PIDS[@]}"; do kill -INT "$p" 2>/dev/null; done
+  for p in "${PIDS[@]}"; do
+    for _ in $(seq 50); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$p" 2>/dev/null
+    wait "$p" 2>/dev/null
+  done
+  rm -rf "$W"
+}
+trap cleanup EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+# wait_for SECONDS CMD...: until CMD succeeds
+wait_for() { local n=$(( $1 * 10 )); shift; for _ in $(seq $n); do "$@" && return 0; sleep 0.1; done; return 1; }
+
+# 1. A recording and what `graspflow run` makes of it.
+FRAMES=24
+$G sim "$SRC/examples/worlds/two_cylinders.json" --out "$W/rec" --frames $FRAMES --seed 7 2>"$W/sim.log" ||
+  { cat "$W/sim.log"; fail "sim"; }
+$G convert "$W/rec" "$W/rec.bag" 2>"$W/convert.log" || { cat "$W/convert.log"; fail "convert"; }
+$G run "$SRC/graphs/top_grasp.json" --stream "$W/rec.bag" --out "$W/run" 2>"$W/run.log" ||
+  { cat "$W/run.log"; fail "run"; }
+EXPECTED=$(grep -c '"mode":"top"\|"mode":"side"' "$W/run/outputs.jsonl")
+[ "$EXPECTED" -ge 20 ] || fail "run planned only $EXPECTED grasps on $FRAMES frames"
+
+# 2. The master.
+roscore -p $PORT >"$W/roscore.log" 2>&1 &
+PIDS+=($!)
+if ! wait_for 20 rostopic list >/dev/null 2>&1; then
+  echo "SKIP: roscore did not come up on port $PORT within 20 s; its log:"
+  cat "$W/roscore.log"
+  exit 77
+fi
+
+# 3. The node, then the subscriber (it waits until it is connected to the node's ~grasp).
+T0=$(date +%s.%N)
+$G ros "$SRC/graphs/top_grasp.json" --out "$W/node" >"$W/node.log" 2>&1 &
+NODE=$!
+PIDS+=($NODE)
+$PY "$SRC/tests/ros/grasp_listener.py" "$W/grasps.jsonl" /graspflow >"$W/listener.log" 2>&1 &
+LISTENER=$!
+PIDS+=($LISTENER)
+wait_for 30 test -e "$W/grasps.jsonl.ready" || { cat "$W/node.log" "$W/listener.log"; fail "listener never connected"; }
+
+# 4. Play the bag once the node subscribes to every topic in it; then Ctrl-C the node.
+rosbag play --wait-for-subscribers -q "$W/rec.bag" >"$W/play.log" 2>&1 &
+PLAY=$!
+PIDS+=($PLAY)
+wait $PLAY || { cat "$W/play.log"; fail "rosbag play"; }
+T1=$(date +%s.%N)
+kill -INT $NODE
+for _ in $(seq 200); do kill -0 $NODE 2>/dev/null || break; sleep 0.1; done
+kill -0 $NODE 2>/dev/null && { cat "$W/node.log"; fail "the node did not end within 20 s of SIGINT"; }
+wait $NODE
+NODE_RC=$?
+[ $NODE_RC = 0 ] || { cat "$W/node.log"; fail "node exit code $NODE_RC"; }
+received_all() { [ "$(wc -l <"$W/grasps.jsonl")" -ge "$EXPECTED" ]; }
+wait_for 10 received_all
+sleep 0.5
+kill -TERM $LISTENER
+wait $LISTENER
+cat "$W/node.log"
+
+# 5. Every grasp received, equal to run's; the node's outputs equal run's frame by frame.
+$PY - "$W/run/outputs.jsonl" "$W/grasps.jsonl" "$W/node/outputs.jsonl" "$W/grasps.jsonl.counts" <<'PYEOF' || exit 1
+import json, sys
+run = [json.loads(l) for l in open(sys.argv[1])]
+got = [json.loads(l) for l in open(sys.argv[2])]
+node = open(sys.argv[3]).read().splitlines()
+counts = json.load(open(sys.argv[4]))
+want = [(round(r["t"] * 1e9), r["outputs"]["grasp"]) for r in run if r["outputs"]["grasp"]["mode"] != "none"]
+print(f"grasps: run {len(want)}, received {len(got)}; node frames {len(node)}, run frames {len(run)}; "
+      f"markers {counts['markers']}, diagnostics {counts['diagnostics']} (stages {counts['diagnostic_stages']})")
+ok = len(want) == len(got)
+for (t, g), m in zip(want, got):
+    same = (abs(m["stamp_ns"] - t) <= 1000 and m["p"] == g["point_m"] and m["frame_id"] == "world"
+            and max(abs(a - b) for a, b in zip(m["q_xyzw"], g["approach"]["q_xyzw"])) < 1e-12)
+    if not same:
+        print("differs:", t, g, m)
+        ok = False
+same_lines = sum(a == b for a, b in zip(open(sys.argv[1]).read().splitlines(), node))
+print(f"node outputs.jsonl lines equal to run's: {same_lines} of {len(run)}")
+ok = ok and same_lines == len(run) == len(node)
+ok = ok and counts["diagnostics"] >= 1 and counts["diagnostic_stages"] >= 10
+sys.exit(0 if ok else 1)
+PYEOF
+echo "PASS: $EXPECTED grasps received and equal to graspflow run; $(awk "BEGIN{print $T1-$T0}") s from node start to end of play"
