@@ -5,6 +5,10 @@
 # every grasp, equal (stamp, position, orientation) to `graspflow run` on the same bag, and the node's own
 # outputs.jsonl must equal run's line for line. Every process is stopped by its PID (trap). Exit 77 (ctest:
 # skipped) only when a daemon cannot start here, with its log printed.
+# With GF_ROS_BENCH_OUT=FILE (make bench: build/bench/bench_ros_node) it measures the latency the node adds
+# over the embedded graph instead, on 90 frames whose depth stamps equal the colour stamps (so that `sync`
+# pairs each frame as soon as both images are in, rather than waiting for the next frame), and writes
+# ros_node_overhead_ms to FILE. Timing never decides whether the test passes.
 #   test_ros_node.sh BUILD_DIR SOURCE_DIR
 set -u
 BUILD=$(cd "$1" && pwd)
@@ -42,8 +46,14 @@ wait_for() { local n=$(( $1 * 10 )); shift; for _ in $(seq $n); do "$@" && retur
 
 # 1. A recording and what `graspflow run` makes of it.
 FRAMES=24
+BENCH=${GF_ROS_BENCH_OUT:-}
+[ -n "$BENCH" ] && FRAMES=90
 $G sim "$SRC/examples/worlds/two_cylinders.json" --out "$W/rec" --frames $FRAMES --seed 7 2>"$W/sim.log" ||
   { cat "$W/sim.log"; fail "sim"; }
+if [ -n "$BENCH" ]; then  # depth at the colour stamps: sync decides each pair at once
+  paste -d' ' <(grep -v '^#' "$W/rec/rgb.txt" | cut -d' ' -f1) <(grep -v '^#' "$W/rec/depth.txt" | cut -d' ' -f2) \
+    >"$W/depth.txt" && mv "$W/depth.txt" "$W/rec/depth.txt"
+fi
 $G convert "$W/rec" "$W/rec.bag" 2>"$W/convert.log" || { cat "$W/convert.log"; fail "convert"; }
 $G run "$SRC/graphs/top_grasp.json" --stream "$W/rec.bag" --out "$W/run" 2>"$W/run.log" ||
   { cat "$W/run.log"; fail "run"; }
@@ -64,7 +74,7 @@ T0=$(date +%s.%N)
 $G ros "$SRC/graphs/top_grasp.json" --out "$W/node" >"$W/node.log" 2>&1 &
 NODE=$!
 PIDS+=($NODE)
-$PY "$SRC/tests/ros/grasp_listener.py" "$W/grasps.jsonl" /graspflow >"$W/listener.log" 2>&1 &
+$PY "$SRC/tests/ros/grasp_listener.py" "$W/grasps.jsonl" /graspflow /camera/rgb/image_color >"$W/listener.log" 2>&1 &
 LISTENER=$!
 PIDS+=($LISTENER)
 wait_for 30 test -e "$W/grasps.jsonl.ready" || { cat "$W/node.log" "$W/listener.log"; fail "listener never connected"; }
@@ -89,8 +99,9 @@ wait $LISTENER
 cat "$W/node.log"
 
 # 5. Every grasp received, equal to run's; the node's outputs equal run's frame by frame.
-$PY - "$W/run/outputs.jsonl" "$W/grasps.jsonl" "$W/node/outputs.jsonl" "$W/grasps.jsonl.counts" <<'PYEOF' || exit 1
-import json, sys
+$PY - "$W/run/outputs.jsonl" "$W/grasps.jsonl" "$W/node/outputs.jsonl" "$W/grasps.jsonl.counts" \
+  "$W/node/summary.json" "$BENCH" <<'PYEOF' || exit 1
+import json, statistics, sys
 run = [json.loads(l) for l in open(sys.argv[1])]
 got = [json.loads(l) for l in open(sys.argv[2])]
 node = open(sys.argv[3]).read().splitlines()
@@ -109,6 +120,18 @@ same_lines = sum(a == b for a, b in zip(open(sys.argv[1]).read().splitlines(), n
 print(f"node outputs.jsonl lines equal to run's: {same_lines} of {len(run)}")
 ok = ok and same_lines == len(run) == len(node)
 ok = ok and counts["diagnostics"] >= 1 and counts["diagnostic_stages"] >= 10
+# Latency: image on the wire -> grasp on the wire, against the graph's own stages in the same node.
+lat = counts["latency_ms"]
+graph_ms = sum(n["p50_us"] for n in json.load(open(sys.argv[5]))["nodes"]
+               if n["stage"] not in ("ros_source", "sync")) * 1e-3
+if lat:
+    p50 = statistics.median(lat)
+    print(f"latency image -> grasp: p50 {p50:.2f} ms, max {max(lat):.2f} ms over {len(lat)} grasps; "
+          f"graph stages (sum of p50) {graph_ms:.2f} ms; node overhead {p50 - graph_ms:.2f} ms")
+    if sys.argv[6]:
+        with open(sys.argv[6], "w") as f:
+            json.dump({"ros_node_overhead_ms": round(p50 - graph_ms, 3), "ros_node_latency_ms_p50": round(p50, 3),
+                       "ros_node_graph_ms_p50": round(graph_ms, 3), "ros_node_frames": len(lat)}, f, indent=2)
 sys.exit(0 if ok else 1)
 PYEOF
 echo "PASS: $EXPECTED grasps received and equal to graspflow run; $(awk "BEGIN{print $T1-$T0}") s from node start to end of play"
