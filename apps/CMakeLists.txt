@@ -17,4 +17,7 @@ foreach(lib graspflow_stages_sim graspflow_stages_io graspflow_mission graspflow
     target_link_libraries(graspflow PRIVATE ${lib})
   endif()
 endforeach()
+if(TARGET graspflow_ros_bridge)
+  target_compile_definitions(graspflow PRIVATE GRASPFLOW_WITH_ROS)
+endif()
 install(TARGETS graspflow RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

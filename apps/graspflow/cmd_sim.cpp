@@ -5,6 +5,9 @@
 #include <iostream>
 
 #include "graspflow/cli.hpp"
+#ifdef GRASPFLOW_WITH_ROS
+#include "graspflow/ros/bag.hpp"
+#endif
 #include "graspflow/stages/io/tum_writer.hpp"
 #include "graspflow/stages/sim/camera_path.hpp"
 #include "graspflow/stages/sim/simulator.hpp"
@@ -17,11 +20,40 @@ extern "C" void on_sim_sigint(int) {
   g_stop = true;
 }
 
+template <typename O>
+int write_bag([[maybe_unused]] const O& o, [[maybe_unused]] sim::Simulator& simulator,
+              [[maybe_unused]] const sim::CameraPath& path, [[maybe_unused]] double rate) {
+#ifdef GRASPFLOW_WITH_ROS
+  ros1::BagWriter bag(o.bag, ros1::Topics{});
+  auto us = [](int64_t ns) { return (ns >= 0 ? (ns + 500) / 1000 : (ns - 500) / 1000) * 1000; };
+  Progress bar("sim");
+  std::signal(SIGINT, on_sim_sigint);
+  int64_t k = 0;
+  for (; k < o.frames && !g_stop; ++k) {
+    const int64_t t_ns = std::llround(double(k) * 1e9 / rate);
+    const Eigen::Isometry3d T = path.at(double(t_ns) * 1e-9);
+    sim::Frame f = o.exact ? simulator.render_exact(T, t_ns) : simulator.render(T, t_ns);
+    bag.write_pose(us(f.rgb_ts_ns), T);
+    bag.write_camera_info(us(f.rgb_ts_ns), simulator.camera());
+    bag.write_rgb(us(f.rgb_ts_ns), f.rgb);
+    bag.write_depth(us(f.depth_ts_ns), f.depth);
+    bar.update(uint64_t(k + 1), o.frames);
+  }
+  std::signal(SIGINT, SIG_DFL);
+  bag.close();
+  bar.done();
+  std::cerr << (g_stop ? "interrupted: " : "") << "wrote " << k << " frames to " << o.bag << "\n";
+  return g_stop ? kInvalidInput : kOk;
+#else
+  return kUsage;
+#endif
+}
+
 Registrar reg(
     "sim", "Render a simulated world into a TUM RGB-D stream with exact ground truth (objects.json)",
     [](CLI::App& app) -> Action {
       struct Opts {
-        std::string world, out, path;
+        std::string world, out, path, bag;
         int64_t frames = 300;
         uint64_t seed = 0;
         double rate_hz = 0;
@@ -38,9 +70,19 @@ Registrar reg(
                  }() +
                  ")")
           ->required();
-      app.add_option("--out", o->out,
-                     "Folder to write (created; rgb/, depth/, *.txt, camera.json, objects.json)")
-          ->required();
+      auto* out_opt = app.add_option(
+          "--out", o->out, "Folder to write (created; rgb/, depth/, *.txt, camera.json, objects.json)");
+#ifdef GRASPFLOW_WITH_ROS
+      auto* bag_opt = app.add_option("--bag", o->bag,
+                                     "ROS 1 bag to write instead (the topics of `graspflow convert`; stamps "
+                                     "rounded to the microsecond as in a TUM folder)");
+      out_opt->excludes(bag_opt);
+      app.callback([out_opt, bag_opt] {
+        if (out_opt->count() + bag_opt->count() == 0) throw CLI::RequiredError("--out or --bag");
+      });
+#else
+      out_opt->required();
+#endif
       app.add_option("--frames", o->frames, "Frames to render")
           ->check(CLI::Range(int64_t(1), int64_t(100'000'000)));
       app.add_option("--seed", o->seed, "Noise seed: the same seed gives the same stream");
@@ -74,6 +116,7 @@ Registrar reg(
           return kInvalidInput;
         }
         const double rate = o->rate_hz > 0 ? o->rate_hz : simulator->world().camera.rate_hz;
+        if (!o->bag.empty()) return write_bag(*o, *simulator, *path, rate);
         io::TumWriter writer(o->out, simulator->camera());
         writer.write_objects(sim::objects_json(simulator->world()));
         Progress bar("sim");

@@ -273,3 +273,27 @@ TEST(RosBag, UnreadableBagsAreOneClearError) {
     EXPECT_FALSE(fs::exists(out / "outputs.jsonl"));
   }
 }
+
+TEST(RosBag, SimWritesABagDirectly) {
+  // `sim --bag` keeps the rendered depth as float metres, where a TUM folder rounds it to 1/5000 m: the
+  // same frames, stamps and grasp modes, grasp points within 1 mm of the folder's.
+  const std::string world = kSrc + "/examples/worlds/two_cylinders.json --frames 12 --seed 5";
+  const fs::path bag = tmp_dir() / "simdirect.bag", dir = tmp_dir() / "simdirect";
+  ASSERT_EQ(run_shell(kBin + " sim " + world + " --bag " + bag.string() + " 2>&1").code, 0);
+  ASSERT_EQ(run_shell(kBin + " sim " + world + " --out " + dir.string() + " 2>&1").code, 0);
+  ASSERT_EQ(run_graph("top_grasp.json", bag, tmp_dir() / "simdirect_bag").code, 0);
+  ASSERT_EQ(run_graph("top_grasp.json", dir, tmp_dir() / "simdirect_tum").code, 0);
+  const auto a = lines(tmp_dir() / "simdirect_bag" / "outputs.jsonl");
+  const auto b = lines(tmp_dir() / "simdirect_tum" / "outputs.jsonl");
+  ASSERT_EQ(a.size(), 12u);
+  ASSERT_EQ(b.size(), 12u);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const auto ja = nlohmann::json::parse(a[i]), jb = nlohmann::json::parse(b[i]);
+    EXPECT_EQ(ja["t"], jb["t"]) << i;
+    const auto &ga = ja["outputs"]["grasp"], &gb = jb["outputs"]["grasp"];
+    EXPECT_EQ(ga["mode"], "top") << i;
+    EXPECT_EQ(ga["mode"], gb["mode"]) << i;
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(ga["point_m"][k].get<double>(), gb["point_m"][k].get<double>(), 1e-3) << i;
+  }
+}
