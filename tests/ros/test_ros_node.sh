@@ -134,4 +134,32 @@ if lat:
                        "ros_node_graph_ms_p50": round(graph_ms, 3), "ros_node_frames": len(lat)}, f, indent=2)
 sys.exit(0 if ok else 1)
 PYEOF
-echo "PASS: $EXPECTED grasps received and equal to graspflow run; $(awk "BEGIN{print $T1-$T0}") s from node start to end of play"
+echo "phase 1: $EXPECTED grasps received and equal to graspflow run; $(awk "BEGIN{print $T1-$T0}") s from node start to end of play"
+[ -n "$BENCH" ] && exit 0
+
+# 6. Remapped topics and private params: the bag's colour topic played as /cam/rgb, the node told with
+# from:=to, its graph and source params set on the parameter server (~detect/min_area_px, ~source/queue_size):
+# the node's outputs equal `run --set detect.min_area_px=...` line for line.
+$G run "$SRC/graphs/top_grasp.json" --stream "$W/rec.bag" --set detect.min_area_px=100000 --out "$W/run2" \
+  2>"$W/run2.log" || { cat "$W/run2.log"; fail "run --set"; }
+rosparam set /gf2/detect/min_area_px 100000 && rosparam set /gf2/source/queue_size 3 || fail "rosparam set"
+$G ros "$SRC/graphs/top_grasp.json" --name gf2 --out "$W/node2" /camera/rgb/image_color:=/cam/rgb \
+  >"$W/node2.log" 2>&1 &
+NODE2=$!
+PIDS+=($NODE2)
+rosbag play --wait-for-subscribers -q "$W/rec.bag" /camera/rgb/image_color:=/cam/rgb >"$W/play2.log" 2>&1 &
+PLAY2=$!
+PIDS+=($PLAY2)
+wait $PLAY2 || { cat "$W/play2.log" "$W/node2.log"; fail "rosbag play (remapped)"; }
+kill -INT $NODE2
+wait $NODE2 || { cat "$W/node2.log"; fail "node 2 exit code"; }
+cat "$W/node2.log"
+grep -qx "ros: private param detect.min_area_px=100000" "$W/node2.log" || fail "private param detect/min_area_px not applied"
+grep -qx "ros: private param source.queue_size=3" "$W/node2.log" || fail "private param source/queue_size not applied"
+cmp -s "$W/run2/outputs.jsonl" "$W/node2/outputs.jsonl" || fail "node 2's outputs differ from run --set's"
+N2=$(wc -l <"$W/node2/outputs.jsonl")
+G2=$(grep -c '"mode":"top"' "$W/node2/outputs.jsonl")
+[ "$N2" = $FRAMES ] || fail "node 2 delivered $N2 of $FRAMES frames"
+[ "$G2" != "$EXPECTED" ] || fail "min_area_px 100000 changed nothing ($G2 grasps), so it proves nothing"
+echo "phase 2: remapped and with private params: $N2 frames equal to run --set's ($G2 top grasps, $EXPECTED without)"
+echo "PASS"
