@@ -24,7 +24,7 @@ std::string fmt(const char* f, auto... args) {
   return buf;
 }
 
-// tum, pcd or world; "" with why it is none of them.
+// tum, pcd, world or bag; "" with why it is none of them.
 std::string kind_of(const fs::path& p, std::string* why) {
   std::error_code ec;
   if (fs::is_directory(p, ec)) {
@@ -41,7 +41,8 @@ std::string kind_of(const fs::path& p, std::string* why) {
   const std::string ext = p.extension().string();
   if (ext == ".pcd") return "pcd";
   if (ext == ".json") return "world";
-  *why = "not a recording: a TUM RGB-D folder, a .pcd file or folder, or a world .json";
+  if (ext == ".bag") return "bag";
+  *why = "not a recording: a TUM RGB-D folder, a .pcd file or folder, a ROS 1 .bag, or a world .json";
   return "";
 }
 
@@ -108,9 +109,10 @@ Recordings find_recordings(const std::string& list_or_dir) {
         out.list.push_back({p.string(), p.filename().string(), kind});
     }
     if (out.list.empty())
-      throw std::runtime_error("batch: --recordings `" + list_or_dir + "` holds no recording (" +
-                               std::to_string(out.skipped.size()) +
-                               " entries, none a TUM RGB-D folder, .pcd file or folder, or world .json)");
+      throw std::runtime_error(
+          "batch: --recordings `" + list_or_dir + "` holds no recording (" +
+          std::to_string(out.skipped.size()) +
+          " entries, none a TUM RGB-D folder, .pcd file or folder, ROS 1 .bag or world .json)");
   } else {
     std::ifstream f(arg);
     if (!f)

@@ -118,7 +118,9 @@ TEST(RosBag, SimulatedRecordingEqualsItsTumFolder) {
 }
 
 TEST(RosBag, RealRecordingsEqualTheirTumFolders) {
-  // Every real TUM-layout recording of tests/data, and the TUM Kinect frame of o3d_tum_frame as a folder.
+  // Every real TUM-layout recording of tests/data, and the TUM Kinect frame of o3d_tum_frame as a folder;
+  // each converted to a bag, then all folders and all bags through one `graspflow batch` each (one process
+  // per side, a folder of outputs per recording).
   std::vector<fs::path> recs;
   for (const auto& e : fs::directory_iterator(GF_TEST_DATA))
     if (fs::exists(e.path() / "rgb.txt")) recs.push_back(e.path());
@@ -132,12 +134,36 @@ TEST(RosBag, RealRecordingsEqualTheirTumFolders) {
   std::ofstream(o3d / "depth.txt") << "1.000000 depth/1.000000.png\n";
   recs.push_back(o3d);
   ASSERT_GE(recs.size(), 11u);
+  const fs::path bags = tmp_dir() / "real_bags", list = tmp_dir() / "real_folders.txt";
+  fs::create_directories(bags);
+  {
+    std::ofstream l(list);
+    for (const auto& r : recs) {
+      l << r.string() << "\n";
+      const std::string bag = (bags / (r.filename().string() + ".bag")).string();
+      auto c = run_shell(kBin + " convert " + r.string() + " " + bag + " 2>&1");
+      ASSERT_EQ(c.code, 0) << c.out;
+    }
+  }
+  const std::string graph = kSrc + "/graphs/find_cylinders.json";
+  const fs::path out_tum = tmp_dir() / "real_tum", out_bag = tmp_dir() / "real_bag";
+  auto a = run_shell(kBin + " batch " + graph + " --recordings " + list.string() + " --out " +
+                     out_tum.string() + " 2>&1");
+  auto b = run_shell(kBin + " batch " + graph + " --recordings " + bags.string() + " --out " +
+                     out_bag.string() + " 2>&1");
+  ASSERT_EQ(a.code, 0) << a.out;
+  ASSERT_EQ(b.code, 0) << b.out;
   std::size_t same = 0, cylinders = 0;
   for (const auto& r : recs) {
-    SCOPED_TRACE(r.string());
-    same += same_frames("real_" + r.filename().string(), r, "find_cylinders.json");
-    for (const auto& l : lines(tmp_dir() / ("real_" + r.filename().string() + "_bag") / "outputs.jsonl"))
-      cylinders += nlohmann::json::parse(l)["outputs"]["cylinders"].size();
+    const std::string name = r.filename().string();
+    SCOPED_TRACE(name);
+    const auto la = lines(out_tum / name / "outputs.jsonl");
+    const auto lb = lines(out_bag / (name + ".bag") / "outputs.jsonl");
+    ASSERT_EQ(la.size(), 1u);
+    ASSERT_EQ(lb.size(), 1u);
+    EXPECT_EQ(la[0], lb[0]);
+    same += la[0] == lb[0];
+    cylinders += nlohmann::json::parse(lb[0])["outputs"]["cylinders"].size();
   }
   EXPECT_EQ(same, recs.size());  // one frame each
   EXPECT_GE(cylinders, 5u) << "the real frames hold cans and mugs that find_cylinders finds";
