@@ -162,4 +162,27 @@ G2=$(grep -c '"mode":"top"' "$W/node2/outputs.jsonl")
 [ "$N2" = $FRAMES ] || fail "node 2 delivered $N2 of $FRAMES frames"
 [ "$G2" != "$EXPECTED" ] || fail "min_area_px 100000 changed nothing ($G2 grasps), so it proves nothing"
 echo "phase 2: remapped and with private params: $N2 frames equal to run --set's ($G2 top grasps, $EXPECTED without)"
+
+# 7. A graph that falls behind: find_cylinders, a queue of one event, the bag played 40 times faster. Every
+# event that reached the node is either a source frame or counted as `overflow` (none lost uncounted); how
+# many overflow depends on the machine, so it is reported, not asserted.
+$G ros "$SRC/graphs/find_cylinders.json" --name gf3 --set source.queue_size=1 --out "$W/node3" >"$W/node3.log" 2>&1 &
+NODE3=$!
+PIDS+=($NODE3)
+rosbag play --wait-for-subscribers -q -r 40 "$W/rec.bag" >"$W/play3.log" 2>&1 &
+PLAY3=$!
+PIDS+=($PLAY3)
+wait $PLAY3 || { cat "$W/play3.log" "$W/node3.log"; fail "rosbag play -r 40"; }
+kill -INT $NODE3
+wait $NODE3 || { cat "$W/node3.log"; fail "node 3 exit code"; }
+tail -n 1 "$W/node3.log"
+$PY - "$W/node3/summary.json" $((2 * FRAMES)) <<'PYEOF' || { cat "$W/node3.log"; fail "overflow accounting"; }
+import json, sys
+s = json.load(open(sys.argv[1]))
+src = next(n for n in s["nodes"] if n["node"] == "source")
+overflow = src["dropped"].get("overflow", 0)
+print(f"phase 3: {s['frames']} source frames + {overflow} overflow = {s['frames'] + overflow} of {sys.argv[2]} events; "
+      f"{s['delivered']} frames delivered")
+sys.exit(0 if s["frames"] + overflow == int(sys.argv[2]) else 1)
+PYEOF
 echo "PASS"
