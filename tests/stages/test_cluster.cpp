@@ -144,9 +144,9 @@ TEST(Cluster, TabletopGraphOnPclTableScene) {
   PluginLoader loader(reg);
   loader.add_search_path(GF_BINARY_DIR "/plugins");
   if (loader.find("io").empty()) GTEST_SKIP() << "plugin io (pcd_source) not built";
-  Graph g = Graph::load(
-      GF_SOURCE_DIR "/graphs/tabletop_cylinder.json", loader,
-      {"pcd.path=\"" GF_TEST_DATA "/pcl_table_scene_mug/table_scene_mug_stereo_textured.pcd\""});
+  Graph g =
+      Graph::load(GF_SOURCE_DIR "/graphs/tabletop_cylinder.json", loader,
+                  {"pcd.path=\"" GF_TEST_DATA "/pcl_table_scene_mug/table_scene_mug_stereo_textured.pcd\""});
   int frames = 0;
   g.stream({}, [&](const Frame& f) {
     ++frames;
@@ -173,7 +173,7 @@ TEST(Cluster, GeometryPluginContracts) {
   const LoadedPlugin& p = loader.load("geometry");
   const std::vector<std::string> expected = {"back_project",    "centroid",     "masked_cloud",
                                              "cylinder_ransac", "plane_ransac", "plane_contour",
-                                             "cluster",         "depth_cut"};
+                                             "cluster",         "depth_cut",    "tangent_faces"};
   for (const auto& name : expected) {
     const StageEntry* e = reg.find(name);
     ASSERT_NE(e, nullptr) << name;
