@@ -25,6 +25,8 @@ namespace {
 std::unique_ptr<ros::NodeHandle> g_nh;
 std::unique_ptr<ros::AsyncSpinner> g_spinner;
 std::atomic<bool> g_stop{false};
+std::mutex g_frame_mu;
+std::string g_image_frame;  // frame_id of the latest colour image, for the overlay's header
 }  // namespace
 
 void node_init(const std::string& name, std::vector<std::string>& args, double master_wait_s) {
@@ -157,6 +159,10 @@ struct LiveInput::Impl {
       p.m.reason = prob->reason;
       p.m.message = prob->detail;
       p.m.mat = cv::Mat();
+    }
+    if (is_rgb) {
+      std::lock_guard<std::mutex> lock(g_frame_mu);
+      g_image_frame = msg->header.frame_id;
     }
     std::lock_guard<std::mutex> lock(mu);
     p.index = is_rgb ? n_rgb++ : n_depth++;
@@ -402,7 +408,10 @@ void Publishers::publish(const FrameResults& r) {
         }
     impl_->markers.publish(a);
   }
-  if (!r.overlay.empty()) impl_->overlay.publish(rgb_msg(r.ts_ns, impl_->world, r.overlay));
+  if (!r.overlay.empty()) {
+    std::lock_guard<std::mutex> lock(g_frame_mu);
+    impl_->overlay.publish(rgb_msg(r.ts_ns, g_image_frame, r.overlay));
+  }
 }
 
 void Publishers::diagnostics(const std::vector<StageDiagnostics>& stages,
