@@ -28,11 +28,13 @@ W=$(mktemp -d /tmp/gf_ros_node.XXXXXX)
 PORT=11391
 export ROS_MASTER_URI=http://127.0.0.1:$PORT ROS_IP=127.0.0.1 ROS_HOME=$W/ros_home ROS_LOG_DIR=$W/ros_log
 export GRASPFLOW_PLUGIN_PATH=
-PIDS=()
+# Only this shell's jobs that still run are stopped: a PID that was already waited for may belong to
+# another process by now (PIDs are reused), so the trap never signals a remembered number blindly.
 cleanup() {
-  local p
-  for p in "${PIDS[@]}"; do kill -INT "$p" 2>/dev/null; done
-  for p in "${PIDS[@]}"; do
+  local p live
+  live=$(jobs -pr)
+  for p in $live; do kill -INT "$p" 2>/dev/null; done
+  for p in $live; do
     for _ in $(seq 50); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
     kill -KILL "$p" 2>/dev/null
     wait "$p" 2>/dev/null
@@ -62,7 +64,6 @@ EXPECTED=$(grep -c '"mode":"top"\|"mode":"side"' "$W/run/outputs.jsonl")
 
 # 2. The master.
 roscore -p $PORT >"$W/roscore.log" 2>&1 &
-PIDS+=($!)
 if ! wait_for 20 rostopic list >/dev/null 2>&1; then
   echo "SKIP: roscore did not come up on port $PORT within 20 s; its log:"
   cat "$W/roscore.log"
@@ -73,16 +74,13 @@ fi
 T0=$(date +%s.%N)
 $G ros "$SRC/graphs/top_grasp.json" --out "$W/node" >"$W/node.log" 2>&1 &
 NODE=$!
-PIDS+=($NODE)
 $PY "$SRC/tests/ros/grasp_listener.py" "$W/grasps.jsonl" /graspflow /camera/rgb/image_color >"$W/listener.log" 2>&1 &
 LISTENER=$!
-PIDS+=($LISTENER)
 wait_for 30 test -e "$W/grasps.jsonl.ready" || { cat "$W/node.log" "$W/listener.log"; fail "listener never connected"; }
 
 # 4. Play the bag once the node subscribes to every topic in it; then Ctrl-C the node.
 rosbag play --wait-for-subscribers -q "$W/rec.bag" >"$W/play.log" 2>&1 &
 PLAY=$!
-PIDS+=($PLAY)
 wait $PLAY || { cat "$W/play.log"; fail "rosbag play"; }
 T1=$(date +%s.%N)
 kill -INT $NODE
@@ -146,10 +144,8 @@ rosparam set /gf2/detect/min_area_px 100000 && rosparam set /gf2/source/queue_si
 $G ros "$SRC/graphs/top_grasp.json" --name gf2 --out "$W/node2" /camera/rgb/image_color:=/cam/rgb \
   >"$W/node2.log" 2>&1 &
 NODE2=$!
-PIDS+=($NODE2)
 rosbag play --wait-for-subscribers -q "$W/rec.bag" /camera/rgb/image_color:=/cam/rgb >"$W/play2.log" 2>&1 &
 PLAY2=$!
-PIDS+=($PLAY2)
 wait $PLAY2 || { cat "$W/play2.log" "$W/node2.log"; fail "rosbag play (remapped)"; }
 kill -INT $NODE2
 wait $NODE2 || { cat "$W/node2.log"; fail "node 2 exit code"; }
@@ -168,10 +164,8 @@ echo "phase 2: remapped and with private params: $N2 frames equal to run --set's
 # many overflow depends on the machine, so it is reported, not asserted.
 $G ros "$SRC/graphs/find_cylinders.json" --name gf3 --set source.queue_size=1 --out "$W/node3" >"$W/node3.log" 2>&1 &
 NODE3=$!
-PIDS+=($NODE3)
 rosbag play --wait-for-subscribers -q -r 40 "$W/rec.bag" >"$W/play3.log" 2>&1 &
 PLAY3=$!
-PIDS+=($PLAY3)
 wait $PLAY3 || { cat "$W/play3.log" "$W/node3.log"; fail "rosbag play -r 40"; }
 kill -INT $NODE3
 wait $NODE3 || { cat "$W/node3.log"; fail "node 3 exit code"; }
