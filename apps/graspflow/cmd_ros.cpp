@@ -158,8 +158,11 @@ Registrar reg(
           std::vector<ros1::StageDiagnostics> st;
           for (const auto& n : g.profiler().stats())
             st.push_back({n.node, n.stage, n.calls, n.mean_us * 1e-3, n.p99_us * 1e-3, n.dropped});
+          const ros1::ImageCounts images = ros1::image_counts();
           std::lock_guard<std::mutex> lock(mu);
-          pub.diagnostics(st, {{"frames delivered", delivered},
+          pub.diagnostics(st, {{"images received", images.received},
+                               {"images waiting", images.waiting},
+                               {"frames delivered", delivered},
                                {"grasps published", pub.grasps_published()},
                                {"dropped", g.profiler().dropped_total()}});
         };

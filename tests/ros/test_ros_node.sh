@@ -70,18 +70,36 @@ if ! wait_for 20 rostopic list >/dev/null 2>&1; then
   exit 77
 fi
 
+# Whether the node decides every image as `run` does must not depend on how fast this machine is: its
+# queue holds every event of the bag (EVENTS), an image may wait 2 s for its CameraInfo and pose, the player
+# stays alive after the bag's end (a player that exits loses what it has not yet written to its sockets,
+# as a slow node sees at -r 40), and Ctrl-C comes only once the node's /diagnostics say every image is
+# received and none waits (wait_decided.py).
+EVENTS=$((2 * FRAMES))
+LIVE=(--set source.queue_size=$EVENTS --set source.pose_wait_ms=2000)
+# play NODE NODE_LOG PLAY_LOG [rosbag play args]...: plays the bag into NODE until NODE has decided every image
+play() {
+  local node=$1 node_log=$2 play_log=$3 p
+  shift 3
+  rosbag play --wait-for-subscribers --keep-alive -q "$W/rec.bag" "$@" >"$play_log" 2>&1 &
+  p=$!
+  $PY "$SRC/tests/ros/wait_decided.py" "$node" $EVENTS 120 ||
+    { cat "$play_log" "$node_log"; fail "$node never decided every image of rosbag play $*"; }
+  kill -INT $p
+  wait $p
+}
+
 # 3. The node, then the subscriber (it waits until it is connected to the node's ~grasp).
 T0=$(date +%s.%N)
-$G ros "$SRC/graphs/top_grasp.json" --out "$W/node" >"$W/node.log" 2>&1 &
+$G ros "$SRC/graphs/top_grasp.json" "${LIVE[@]}" --out "$W/node" >"$W/node.log" 2>&1 &
 NODE=$!
 $PY "$SRC/tests/ros/grasp_listener.py" "$W/grasps.jsonl" /graspflow /camera/rgb/image_color >"$W/listener.log" 2>&1 &
 LISTENER=$!
 wait_for 30 test -e "$W/grasps.jsonl.ready" || { cat "$W/node.log" "$W/listener.log"; fail "listener never connected"; }
 
-# 4. Play the bag once the node subscribes to every topic in it; then Ctrl-C the node.
-rosbag play --wait-for-subscribers -q "$W/rec.bag" >"$W/play.log" 2>&1 &
-PLAY=$!
-wait $PLAY || { cat "$W/play.log"; fail "rosbag play"; }
+# 4. Play the bag once the node subscribes to every topic in it; once the node has decided every image,
+# Ctrl-C it.
+play /graspflow "$W/node.log" "$W/play.log"
 T1=$(date +%s.%N)
 kill -INT $NODE
 for _ in $(seq 200); do kill -0 $NODE 2>/dev/null || break; sleep 0.1; done
@@ -132,7 +150,7 @@ if lat:
                        "ros_node_graph_ms_p50": round(graph_ms, 3), "ros_node_frames": len(lat)}, f, indent=2)
 sys.exit(0 if ok else 1)
 PYEOF
-echo "phase 1: $EXPECTED grasps received and equal to graspflow run; $(awk "BEGIN{print $T1-$T0}") s from node start to end of play"
+echo "phase 1: $EXPECTED grasps received and equal to graspflow run; $(awk "BEGIN{print $T1-$T0}") s from node start to every image decided"
 [ -n "$BENCH" ] && exit 0
 
 # 6. Remapped topics and private params: the bag's colour topic played as /cam/rgb, the node told with
@@ -140,18 +158,17 @@ echo "phase 1: $EXPECTED grasps received and equal to graspflow run; $(awk "BEGI
 # the node's outputs equal `run --set detect.min_area_px=...` line for line.
 $G run "$SRC/graphs/top_grasp.json" --stream "$W/rec.bag" --set detect.min_area_px=100000 --out "$W/run2" \
   2>"$W/run2.log" || { cat "$W/run2.log"; fail "run --set"; }
-rosparam set /gf2/detect/min_area_px 100000 && rosparam set /gf2/source/queue_size 3 || fail "rosparam set"
+rosparam set /gf2/detect/min_area_px 100000 && rosparam set /gf2/source/queue_size $EVENTS &&
+  rosparam set /gf2/source/pose_wait_ms 2000 || fail "rosparam set"
 $G ros "$SRC/graphs/top_grasp.json" --name gf2 --out "$W/node2" /camera/rgb/image_color:=/cam/rgb \
   >"$W/node2.log" 2>&1 &
 NODE2=$!
-rosbag play --wait-for-subscribers -q "$W/rec.bag" /camera/rgb/image_color:=/cam/rgb >"$W/play2.log" 2>&1 &
-PLAY2=$!
-wait $PLAY2 || { cat "$W/play2.log" "$W/node2.log"; fail "rosbag play (remapped)"; }
+play /gf2 "$W/node2.log" "$W/play2.log" /camera/rgb/image_color:=/cam/rgb
 kill -INT $NODE2
 wait $NODE2 || { cat "$W/node2.log"; fail "node 2 exit code"; }
 cat "$W/node2.log"
 grep -qx "ros: private param detect.min_area_px=100000" "$W/node2.log" || fail "private param detect/min_area_px not applied"
-grep -qx "ros: private param source.queue_size=3" "$W/node2.log" || fail "private param source/queue_size not applied"
+grep -qx "ros: private param source.queue_size=$EVENTS" "$W/node2.log" || fail "private param source/queue_size not applied"
 cmp -s "$W/run2/outputs.jsonl" "$W/node2/outputs.jsonl" || fail "node 2's outputs differ from run --set's"
 N2=$(wc -l <"$W/node2/outputs.jsonl")
 G2=$(grep -c '"mode":"top"' "$W/node2/outputs.jsonl")
@@ -160,17 +177,15 @@ G2=$(grep -c '"mode":"top"' "$W/node2/outputs.jsonl")
 echo "phase 2: remapped and with private params: $N2 frames equal to run --set's ($G2 top grasps, $EXPECTED without)"
 
 # 7. A graph that falls behind: find_cylinders, a queue of one event, the bag played 40 times faster. Every
-# event that reached the node is either a source frame or counted as `overflow` (none lost uncounted); how
+# event of the bag reaches the node and is either a source frame or counted as `overflow` (none lost uncounted); how
 # many overflow depends on the machine, so it is reported, not asserted.
-$G ros "$SRC/graphs/find_cylinders.json" --name gf3 --set source.queue_size=1 --out "$W/node3" >"$W/node3.log" 2>&1 &
+$G ros "$SRC/graphs/find_cylinders.json" --name gf3 --set source.queue_size=1 --set source.pose_wait_ms=2000 --out "$W/node3" >"$W/node3.log" 2>&1 &
 NODE3=$!
-rosbag play --wait-for-subscribers -q -r 40 "$W/rec.bag" >"$W/play3.log" 2>&1 &
-PLAY3=$!
-wait $PLAY3 || { cat "$W/play3.log" "$W/node3.log"; fail "rosbag play -r 40"; }
+play /gf3 "$W/node3.log" "$W/play3.log" -r 40
 kill -INT $NODE3
 wait $NODE3 || { cat "$W/node3.log"; fail "node 3 exit code"; }
 tail -n 1 "$W/node3.log"
-$PY - "$W/node3/summary.json" $((2 * FRAMES)) <<'PYEOF' || { cat "$W/node3.log"; fail "overflow accounting"; }
+$PY - "$W/node3/summary.json" $EVENTS <<'PYEOF' || { cat "$W/node3.log"; fail "overflow accounting"; }
 import json, sys
 s = json.load(open(sys.argv[1]))
 src = next(n for n in s["nodes"] if n["node"] == "source")

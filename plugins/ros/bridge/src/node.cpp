@@ -25,6 +25,7 @@ namespace {
 std::unique_ptr<ros::NodeHandle> g_nh;
 std::unique_ptr<ros::AsyncSpinner> g_spinner;
 std::atomic<bool> g_stop{false};
+std::atomic<uint64_t> g_received{0}, g_waiting{0};  // see image_counts()
 std::mutex g_frame_mu;
 std::string g_image_frame;  // frame_id of the latest colour image, for the overlay's header
 }  // namespace
@@ -74,6 +75,9 @@ void request_stop() {
 }
 bool stop_requested() {
   return g_stop;
+}
+ImageCounts image_counts() {
+  return {g_received.load(), g_waiting.load()};
 }
 
 namespace {
@@ -167,6 +171,8 @@ struct LiveInput::Impl {
     std::lock_guard<std::mutex> lock(mu);
     p.index = is_rgb ? n_rgb++ : n_depth++;
     (is_rgb ? rgb_wait : depth_wait).push_back(std::move(p));
+    ++g_received;
+    ++g_waiting;
     release();
   }
   void on_info(const sensor_msgs::CameraInfo::ConstPtr& msg) {
@@ -242,6 +248,7 @@ struct LiveInput::Impl {
         }
         ready.push_back(std::move(q->front().m));
         q->pop_front();
+        --g_waiting;
         any = true;
       }
     if (any) cv.notify_all();

@@ -39,6 +39,15 @@ std::vector<std::string> private_param_overrides();
 void request_stop();
 bool stop_requested();
 
+// Colour and depth images the node's live inputs have taken off their topics, and how many of them still
+// wait for their CameraInfo or transforms (the rest are queued for the graph or counted as overflow). The
+// node publishes both on /diagnostics ("images received", "images waiting"): once received equals what was
+// published and none waits, every image is decided and Ctrl-C loses none.
+struct ImageCounts {
+  uint64_t received = 0, waiting = 0;
+};
+ImageCounts image_counts();
+
 // The live image stream. An event waits (at most pose_wait_s of wall time) for a CameraInfo stamped at or
 // after it and, for a colour image, for the transforms that give its pose, so that the live node decides
 // as rosbag_source does on the same messages; past the wait it goes with what there is.
