@@ -119,13 +119,16 @@ TEST_F(Exec, ParallelStreamEqualsSerialOnAThousandFrames) {
 }
 
 TEST_F(Exec, NeverMoreFramesInFlightThanTheBound) {
-  const char* g_json = R"({"plugins": ["testing"],
-    "nodes": [{"id": "src", "stage": "counter_source", "params": {"count": 400}},
-              {"id": "enter", "stage": "probe_enter", "params": {"delay_us": 300}, "in": {"a": "src.value"}},
-              {"id": "leave", "stage": "probe_leave", "in": {"a": "enter.a"}}],
-    "outputs": {"max": "leave.max_between"}})";
+  // With a bound above one, the first frame waits (up to 10 s) for a second to enter, so that the
+  // pipelining shows however busy the machine is; with a bound of one it must never have company.
   for (int bound : {1, 3}) {
-    auto g = make(g_json);
+    auto g = make(std::string(R"({"plugins": ["testing"],
+    "nodes": [{"id": "src", "stage": "counter_source", "params": {"count": 400}},
+              {"id": "enter", "stage": "probe_enter", "in": {"a": "src.value"},
+               "params": {"delay_us": 300, "company_wait_ms": )") +
+                  (bound > 1 ? "10000" : "0") + R"(}},
+              {"id": "leave", "stage": "probe_leave", "in": {"a": "enter.a"}}],
+    "outputs": {"max": "leave.max_between"}})");
     gf::RunSummary sum;
     auto out = stream(g, 4, &sum, bound);
     ASSERT_EQ(out.size(), 400u);

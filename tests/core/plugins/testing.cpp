@@ -275,20 +275,28 @@ class ProbeEnter final : public gf::Stage {
     c.input("a", "int", "value");
     c.output("a", "int", "value");
     c.param_int("delay_us", 0, 0, 1'000'000, "us", "busy-wait per call");
+    c.param_int("company_wait_ms", 0, 0, 60'000, "ms",
+                "until two frames have been seen between enter and leave at once, a call waits up to this "
+                "long for a second frame to enter (so that pipelining shows however busy the machine is)");
     return c;
   }
-  explicit ProbeEnter(const Params& p) : delay_(p.get_int("delay_us")) {}
+  explicit ProbeEnter(const Params& p)
+      : delay_(p.get_int("delay_us")),
+        company_wait_(std::chrono::milliseconds(p.get_int("company_wait_ms"))) {}
   void process(Context& ctx) override {
     int64_t now = ++g_between;
     int64_t m = g_max_between.load();
     while (now > m && !g_max_between.compare_exchange_weak(m, now)) {
     }
+    const auto until = std::chrono::steady_clock::now() + company_wait_;
+    while (g_max_between.load() < 2 && std::chrono::steady_clock::now() < until) std::this_thread::yield();
     busy_wait_us(delay_);
     ctx.emit(0, ctx.in(0));
   }
 
  private:
   int64_t delay_;
+  std::chrono::steady_clock::duration company_wait_;
 };
 class ProbeLeave final : public gf::Stage {
  public:
