@@ -1,5 +1,4 @@
 // tum_source: a TUM RGB-D folder as a stream of rgb and depth events, merged in time order.
-#include <deque>
 
 #include "graspflow/core/registry.hpp"
 #include "graspflow/stages/io/tum_reader.hpp"
@@ -30,8 +29,7 @@ class TumSourceNode final : public SourceStage {
   explicit TumSourceNode(const Params& p) : seq_(io::open_tum(p.get_string("path"))), events_(seq_.merged()) {
     for (const auto& is : seq_.issues) {
       warn_.warn(is.reason, is.message);
-      if (pending_.empty() || pending_.back().first != is.reason) pending_.emplace_back(is.reason, 0);
-      ++pending_.back().second;
+      pending_.add(is.reason);
     }
     if (events_.empty())
       std::cerr << "warning: tum_source: " << seq_.dir << ": empty stream (no frames listed)\n";
@@ -41,7 +39,7 @@ class TumSourceNode final : public SourceStage {
   bool produce(Context& ctx) override {
     if (next_ >= events_.size()) {
       if (pending_.empty()) return false;
-      report_pending(ctx);  // bad index lines of a stream with no good frame left to carry the count
+      pending_.report_one(ctx);  // bad index lines of a stream with no good frame left to carry the count
       return true;
     }
     const auto& e = events_[next_++];
@@ -59,20 +57,15 @@ class TumSourceNode final : public SourceStage {
       ctx.output(kDepth, DepthImage{img.mat});
     }
     ctx.output(kCamera, seq_.camera);
-    report_pending(ctx);
+    pending_.report_one(ctx);
     return true;
   }
 
  private:
-  void report_pending(Context& ctx) {
-    if (pending_.empty()) return;
-    ctx.drop(pending_.front().first, pending_.front().second);
-    pending_.pop_front();
-  }
   io::TumSequence seq_;
   std::vector<io::TumSequence::Event> events_;
   std::size_t next_ = 0;
-  std::deque<std::pair<std::string, uint64_t>> pending_;  // index issues by reason, counted on good frames
+  io::PendingDrops pending_;  // index issues by reason, counted on good frames
   io::Warnings warn_{"tum_source"};
 };
 

@@ -1,6 +1,5 @@
 // rosbag_source: a ROS 1 bag as a stream of rgb and depth events in header-stamp order (pair them with
 // `sync`, which `graspflow run --stream file.bag` puts in front of the graph).
-#include <deque>
 #include <iostream>
 
 #include "../io/warnings.hpp"
@@ -38,8 +37,7 @@ class RosbagSourceNode final : public SourceStage {
         continue;
       }
       warn_.warn(is.reason, is.message);
-      if (pending_.empty() || pending_.back().first != is.reason) pending_.emplace_back(is.reason, 0);
-      ++pending_.back().second;
+      pending_.add(is.reason);
     }
     if (bag_.size() == 0) std::cerr << "warning: rosbag_source: " << bag_.path() << ": empty stream\n";
     if (bag_.size() > 0 && !bag_.has_poses())
@@ -53,7 +51,7 @@ class RosbagSourceNode final : public SourceStage {
   bool produce(Context& ctx) override {
     if (next_ >= bag_.size()) {
       if (pending_.empty()) return false;
-      report_pending(ctx);
+      pending_.report_one(ctx);
       return true;
     }
     const std::size_t i = next_++;
@@ -74,19 +72,14 @@ class RosbagSourceNode final : public SourceStage {
       ctx.output(kDepth, DepthImage{m.mat});
     }
     ctx.output(kCamera, m.camera);
-    report_pending(ctx);
+    pending_.report_one(ctx);
     return true;
   }
 
  private:
-  void report_pending(Context& ctx) {
-    if (pending_.empty()) return;
-    ctx.drop(pending_.front().first, pending_.front().second);
-    pending_.pop_front();
-  }
   ros1::BagReader bag_;
   std::size_t next_ = 0;
-  std::deque<std::pair<std::string, uint64_t>> pending_;  // messages that could not be indexed, by reason
+  io::PendingDrops pending_;  // messages that could not be indexed, by reason
   io::Warnings warn_{"rosbag_source"};
 };
 
