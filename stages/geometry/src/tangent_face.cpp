@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
-#include <vector>
 
 #include "graspflow/stages/geometry/pinhole.hpp"
 
@@ -146,10 +145,12 @@ Cylinder check_tangent_faces(const Cylinder& cylinder, const cv::Mat& depth, con
     ++rep.stations_deciding;
     const bool face = attached && !outline && lo_end != End::kCannotTell && hi_end != End::kCannotTell;
     rep.stations_face += face;
-    std::snprintf(buf, sizeof buf, "station %+.2f: arc %.0f..%.0f deg of +-%.0f, ends %d/%d%s\n", f,
-                  phi_lo * 180 / kPi, phi_hi * 180 / kPi, limb * 180 / kPi, int(lo_end), int(hi_end),
-                  face ? " (face)" : "");
-    rep.note += buf;
+    if (report) {  // the note only for a caller that asks
+      std::snprintf(buf, sizeof buf, "station %+.2f: arc %.0f..%.0f deg of +-%.0f, ends %d/%d%s\n", f,
+                    phi_lo * 180 / kPi, phi_hi * 180 / kPi, limb * 180 / kPi, int(lo_end), int(hi_end),
+                    face ? " (face)" : "");
+      rep.note += buf;
+    }
   }
   if (rep.stations_face < 2 || 2 * rep.stations_face <= rep.stations_deciding) return cylinder;
   Cylinder out = cylinder;
