@@ -5,7 +5,7 @@
 #  3. fuzz_smoke in `make test`: builds a tiny standalone clang project (the parser sources, core for
 #     fuzz_graph) and runs each fuzzer for 60 s; skipped (ctest SKIP) when clang++ or libFuzzer is missing.
 # Targets: tum_index, world, camera (camera.json), pcd (header + body), image (PNG colour and depth loaders),
-# graph (loader + validator + compiler with the real plugins).
+# graph (loader + validator + compiler with the real plugins), subgraph (trees of graph files, the same).
 set(GF_FUZZ_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_executable(fuzz_replay_tum_index fuzz_tum_index.cpp replay_main.cpp)
@@ -66,6 +66,14 @@ add_test(NAME fuzz_replay_graph
                  ${PROJECT_SOURCE_DIR}/examples/graphs ${PROJECT_SOURCE_DIR}/tests/core/graphs_bad
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(fuzz_replay_graph PROPERTIES LABELS fuzz TIMEOUT 300
+                     ENVIRONMENT "GF_FUZZ_PLUGIN_DIR=${PROJECT_BINARY_DIR}/plugins;GRASPFLOW_PLUGIN_PATH=")
+add_executable(fuzz_replay_subgraph fuzz_subgraph.cpp replay_main.cpp)
+target_link_libraries(fuzz_replay_subgraph PRIVATE graspflow_core)
+set_target_properties(fuzz_replay_subgraph PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+add_dependencies(fuzz_replay_subgraph ${GF_FUZZ_PLUGINS})
+add_test(NAME fuzz_replay_subgraph COMMAND fuzz_replay_subgraph ${GF_FUZZ_DIR}/corpus/subgraph ${PROJECT_SOURCE_DIR}/graphs
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(fuzz_replay_subgraph PROPERTIES LABELS fuzz TIMEOUT 300
                      ENVIRONMENT "GF_FUZZ_PLUGIN_DIR=${PROJECT_BINARY_DIR}/plugins;GRASPFLOW_PLUGIN_PATH=")
 
 # libFuzzer, GRASPFLOW_FUZZ_SECONDS per target (60 in `make test`; `make fuzz SECONDS=N` runs the same script

@@ -58,13 +58,14 @@ want fuzz_world && run fuzz_world 4096 world.dict "$src/tests/fuzz/corpus/world"
 want fuzz_camera && run fuzz_camera 2048 camera.dict "$src/tests/fuzz/corpus/camera"
 want fuzz_pcd && run fuzz_pcd 4096 "" "$src/tests/fuzz/corpus/pcd"
 want fuzz_image && run fuzz_image 4096 "" "$src/tests/fuzz/corpus/image"
-if want fuzz_graph; then
+if want fuzz_graph || want fuzz_subgraph; then
   if [ -n "$plugins" ] && [ -d "$plugins" ]; then
     export GF_FUZZ_PLUGIN_DIR="$plugins"
-    run fuzz_graph 8192 graph.dict "$src/tests/fuzz/corpus/graph" "$src/graphs" \
+    want fuzz_graph && run fuzz_graph 8192 graph.dict "$src/tests/fuzz/corpus/graph" "$src/graphs" \
       "$src/examples/graphs" "$src/tests/core/graphs_bad"
+    want fuzz_subgraph && run fuzz_subgraph 16384 subgraph.dict "$src/tests/fuzz/corpus/subgraph" "$src/graphs"
   else
-    echo "fuzz_smoke: fuzz_graph needs the plugins folder of a build (5th argument)"; exit 1
+    echo "fuzz_smoke: fuzz_graph and fuzz_subgraph need the plugins folder of a build (5th argument)"; exit 1
   fi
 fi
 echo "fuzz_smoke: passed"
