@@ -6,9 +6,11 @@
 #include "mission_env.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <fstream>
-#include <regex>
+#include <optional>
+#include <string_view>
 
 #include "graspflow/mission/mission.hpp"
 #include "graspflow/stages/sim/world.hpp"
@@ -53,10 +55,41 @@ gf::sim::World small_world() {
   return w;
 }
 
+// A transition line of the mission log, "...] FROM   -> TO   why": its states and why. (Parsed by hand:
+// GCC 12's <regex> warns -Wmaybe-uninitialized inside libstdc++ in the sanitizer builds.)
+struct Transition {
+  std::string from, to, why;
+};
+std::optional<Transition> transition(const std::string& l) {
+  auto state = [&](std::size_t& i) {
+    const std::size_t b = i;
+    while (i < l.size() && (std::isupper(static_cast<unsigned char>(l[i])) || l[i] == '_')) ++i;
+    return l.substr(b, i - b);
+  };
+  auto spaces = [&](std::size_t& i) {
+    const std::size_t b = i;
+    while (i < l.size() && l[i] == ' ') ++i;
+    return i > b;
+  };
+  for (std::size_t at = l.find("] "); at != std::string::npos; at = l.find("] ", at + 1)) {
+    std::size_t i = at + 2;
+    Transition t;
+    t.from = state(i);
+    if (t.from.empty() || !spaces(i) || l.compare(i, 3, "-> ") != 0) continue;
+    i += 3;
+    t.to = state(i);
+    if (t.to.empty() || !spaces(i)) continue;
+    t.why = l.substr(i);
+    return t;
+  }
+  return std::nullopt;
+}
+
 int count(const std::vector<std::string>& log, const std::string& from, const std::string& to) {
-  std::regex re("\\] " + from + " +-> " + to + " ");
-  return int(
-      std::count_if(log.begin(), log.end(), [&](const std::string& l) { return std::regex_search(l, re); }));
+  return int(std::count_if(log.begin(), log.end(), [&](const std::string& l) {
+    const auto t = transition(l);
+    return t && t->from == from && t->to == to;
+  }));
 }
 
 const ObjectReport* find(const MissionReport& r, const std::string& id) {
@@ -88,11 +121,10 @@ TEST(MissionStateMachine, BothBranchesOnASmallWorld) {
   EXPECT_EQ(count(r.log, "RETURN", "LAND"), 1);
   EXPECT_EQ(count(r.log, "LAND", "DONE"), 1);
   // Every transition says why.
-  std::regex transition("\\] [A-Z_]+ +-> [A-Z_]+ +(.*)$");
   for (const auto& l : r.log) {
-    std::smatch m;
-    if (std::regex_search(l, m, transition)) {
-      EXPECT_FALSE(m[1].str().empty()) << l;
+    const auto t = transition(l);
+    if (t) {
+      EXPECT_FALSE(t->why.empty()) << l;
     }
   }
   EXPECT_EQ(r.graspable, 2);
@@ -252,11 +284,14 @@ TEST(MissionTop, TheBodyStandsOffFurnitureWithinTheArmsReach) {
     const ObjectReport* o = find(r, "lying");
     ASSERT_NE(o, nullptr) << to_string(odo);
     EXPECT_TRUE(o->grasped) << to_string(odo) << ": " << o->reason;
-    std::smatch m;
-    double off = -1;
-    for (const auto& line : r.log)
-      if (std::regex_search(line, m, std::regex("grasped `lying`.*body ([0-9.]+) m off")))
-        off = std::stod(m[1]);
+    double off = -1;  // from the last "grasped `lying` ... body X m off" line
+    for (const auto& line : r.log) {
+      const std::size_t g = line.find("grasped `lying`"), b = line.rfind(" body ");
+      if (g == std::string::npos || b == std::string::npos || b < g) continue;
+      char* end = nullptr;
+      const double x = std::strtod(line.c_str() + b + 6, &end);
+      if (end != line.c_str() + b + 6 && std::string_view(end).rfind(" m off", 0) == 0) off = x;
+    }
     EXPECT_GT(off, 0.02) << to_string(odo) << ": the body did not stand off";
     EXPECT_LE(off, cfg.drone.planned_reach_m() + 1e-9) << to_string(odo);
 
