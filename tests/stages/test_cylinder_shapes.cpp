@@ -13,6 +13,7 @@
 #include <pcl/point_types.h>
 #include <opencv2/imgproc.hpp>
 
+#include "find_cylinders_config.hpp"
 #include "geometry_synth.hpp"
 #include "graspflow/stages/geometry/cylinder_fit.hpp"
 #include "graspflow/stages/geometry/normals.hpp"
@@ -22,28 +23,14 @@ using namespace gf::geometry;
 
 namespace {
 
-// The configuration of graphs/fit_cylinder.json (free axis, any viewpoint, radius 15-80 mm).
+using gf::testing::random_unit;
 CylinderConfig graph_config() {
-  CylinderConfig c;
-  c.radius_range_m = {0.015, 0.08};
-  c.distance_threshold_m = 0.006;
-  c.normal_angle_deg = 30;
-  c.min_inlier_ratio = 0.5;
-  c.min_points = 40;
-  return c;
+  return gf::testing::find_cylinders_fit();
 }
 CloudConfig graph_cloud() {
-  CloudConfig c;
-  c.stride_px = 2;
-  c.normals.normal_step_m = 0.008;
+  CloudConfig c = gf::testing::find_cylinders_cloud();
   c.normals.normal_step_px = 4;  // organized clouds without intrinsics (the real PCD)
   return c;
-}
-
-Eigen::Vector3d random_unit(std::mt19937& rng) {
-  std::normal_distribution<double> g(0, 1);
-  Eigen::Vector3d v(g(rng), g(rng), g(rng));
-  return v.normalized();
 }
 
 // A camera `dist` m from `target` along a random direction from the upper half (any tilt), a random roll.

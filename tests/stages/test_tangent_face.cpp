@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <random>
 
+#include "find_cylinders_config.hpp"
 #include "geometry_synth.hpp"
 #include "graspflow/stages/geometry/cylinder_fit.hpp"
 #include "graspflow/stages/geometry/normals.hpp"
@@ -22,26 +23,7 @@ using namespace gf::geometry;
 
 namespace {
 
-CylinderConfig graph_fit() {  // graphs/find_cylinders.json's `fit`
-  CylinderConfig c;
-  c.radius_range_m = {0.015, 0.08};
-  c.distance_threshold_m = 0.006;
-  c.normal_angle_deg = 30;
-  c.min_inlier_ratio = 0.5;
-  c.min_points = 40;
-  return c;
-}
-CloudConfig graph_cloud() {  // ... and its `cloud`
-  CloudConfig c;
-  c.stride_px = 2;
-  c.normals.normal_step_m = 0.008;
-  return c;
-}
-
-Eigen::Vector3d random_unit(std::mt19937& rng) {
-  std::normal_distribution<double> g(0, 1);
-  return Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
-}
+using gf::testing::random_unit;
 
 // A camera `dist` from `target` at azimuth `az` and elevation `el` (radians).
 Eigen::Isometry3d camera_at(const Eigen::Vector3d& target, double dist, double az, double el) {
@@ -61,7 +43,8 @@ bool fit_and_check(const synth::Scene& s, int id, const Eigen::Isometry3d& T, un
   synth::add_noise(r.depth, -1, seed);
   const cv::Mat mask = r.mask(id);
   if (cv::countNonZero(mask) < 200) return false;
-  const Cylinder fit = fit_cylinder(masked_cloud(r.depth, cam, mask, T, graph_cloud()), graph_fit());
+  const Cylinder fit = fit_cylinder(masked_cloud(r.depth, cam, mask, T, gf::testing::find_cylinders_cloud()),
+                                    gf::testing::find_cylinders_fit());
   if (!fit.valid) return false;
   ++t.fitted;
   TangentFaceReport rep;
@@ -209,7 +192,9 @@ TEST(TangentFaces, TheRoundedEdgeOfABoxIsRefused) {
         q.z() = 0;
         if (q.norm() < 2 * b.round + 0.01) near.at<uchar>(v, u) = 255;
       }
-    const Cylinder fit = fit_cylinder(masked_cloud(r.depth, cam, near, T, graph_cloud()), graph_fit());
+    const Cylinder fit =
+        fit_cylinder(masked_cloud(r.depth, cam, near, T, gf::testing::find_cylinders_cloud()),
+                     gf::testing::find_cylinders_fit());
     if (!fit.valid) continue;
     ++fits.fitted;
     TangentFaceReport frep;
