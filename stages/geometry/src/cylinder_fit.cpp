@@ -177,7 +177,9 @@ Normal5 normal_equations(const std::vector<Eigen::Vector3d>& pts, const Model& m
 }
 
 // Gauss-Newton on the radial residuals of `pts`. Direction: 2 DOF, or the yaw about `u` only when u != 0.
-void refine(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& u, Model& m) {
+// Converged when a full step moves the axis point, the direction and the radius (m, rad, m; summed) less
+// than `tol`.
+void refine(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& u, Model& m, double tol) {
   const bool constrained = u.squaredNorm() > 0;
   auto frame = [&](const Model& mm, Eigen::Vector3d& e1, Eigen::Vector3d& e2) {
     if (constrained) {
@@ -197,11 +199,11 @@ void refine(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& u, M
     H.diagonal() *= 1 + 1e-9;
     const Eigen::Matrix<double, 5, 1> delta = -H.ldlt().solve(cur.g);
     if (!delta.allFinite()) break;
-    // Converged when even the full step moves the model less than 1e-10 (the test below, after a step), or
+    // Converged when even the full step moves the model less than tol (the test below, after a step), or
     // when the decrease it promises (-g.delta for Gauss-Newton) lies within the rounding of the cost's sum:
     // a line search there only compares costs that differ in their last bits.
     const Eigen::Vector3d full_a = (m.a + delta(2) * e1 + (constrained ? 0.0 : delta(3)) * e2).normalized();
-    if ((delta(0) * e1 + delta(1) * e2).norm() + (full_a - m.a).norm() + std::abs(delta(4)) < 1e-10 ||
+    if ((delta(0) * e1 + delta(1) * e2).norm() + (full_a - m.a).norm() + std::abs(delta(4)) < tol ||
         std::abs(cur.g.dot(delta)) < 1e-12 * cur.cost)
       break;
     double step = 1;
@@ -226,8 +228,30 @@ void refine(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& u, M
     m = trial;
     e1 = t1;
     e2 = t2;
-    if (change < 1e-10) break;
+    if (change < tol) break;
   }
+}
+
+// atan2(y, x) within 2.5e-7 rad (1.4e-5 deg) of std::atan2, for angles that only fall into 10-degree bins or
+// enter differences of bin means: atan on [0, 1] as t P(t^2), P of degree 6 (a least-squares fit weighted
+// towards minimax; the bound is its largest error over 200,001 points of [0, 1]), then the octant.
+// 0 at the origin, like std::atan2(0, 0). On top_grasp's lying cylinder the final selection with the arc
+// and turn tests took 142 us with std::atan2, 105 us with this.
+double fast_atan2(double y, double x) {
+  const double ax = std::abs(x), ay = std::abs(y);
+  const double hi = std::max(ax, ay), lo = std::min(ax, ay);
+  if (hi == 0) return 0;
+  const double t = lo / hi, z = t * t;
+  double a =
+      t *
+      (0.9999961116919965 +
+       z * (-0.3331736826067554 +
+            z * (0.19807816452786692 +
+                 z * (-0.1323334354196588 +
+                      z * (0.07962367820823318 + z * (-0.033604214507590144 + z * 0.006811788887050876))))));
+  if (ay > ax) a = 0.5 * kPi - a;
+  if (x < 0) a = kPi - a;
+  return y < 0 ? -a : a;
 }
 
 // x - y wrapped into [-pi, pi] for angles x, y in [-pi, pi]: std::remainder(x - y, 2 pi) at the cost of a
@@ -244,7 +268,7 @@ double angle_diff(double x, double y) {
 // of single normals averages out and the blended normals at the silhouettes weigh one bin each. 0 when
 // fewer than three slopes exist: points spanning less than 40 degrees around the axis show no turn (a
 // narrow strip of a flat face with noisy normals).
-// `normal_angle` holds each inlier's normal angle about the axis, atan2(n.e2, n.e1).
+// `normal_angle` holds each inlier's normal angle about the axis, atan2(n.e2, n.e1) (fast_atan2).
 double normal_turn_rate(const std::vector<Eigen::Vector3d>& P, const std::vector<std::size_t>& inliers,
                         const std::vector<double>& normal_angle, const Eigen::Vector3d& c,
                         const Eigen::Vector3d& a, const Eigen::Vector3d& e1, const Eigen::Vector3d& e2) {
@@ -258,7 +282,7 @@ double normal_turn_rate(const std::vector<Eigen::Vector3d>& P, const std::vector
   int cnt[36] = {0};
   for (std::size_t i = 0; i < inliers.size(); ++i) {
     const Eigen::Vector3d q = P[inliers[i]] - c;
-    const double fp = angle_diff(std::atan2(q.dot(e2), q.dot(e1)), ref);
+    const double fp = angle_diff(fast_atan2(q.dot(e2), q.dot(e1)), ref);
     const double fn = angle_diff(normal_angle[i], ref);
     const int b = std::clamp(int((fp * 180 / kPi + 180) / 10), 0, 35);
     sum[b] += angle_diff(fn, fp) * 180 / kPi;
@@ -392,7 +416,10 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
   }
 
   // Least squares on the inliers, re-selected between rounds with a gate that tightens to the residuals'
-  // robust sigma, without the points near either end (rims, lids).
+  // robust sigma, without the points near either end (rims, lids). The rounds before the last only move
+  // the gate and the model for the next selection: they fit a quarter of refine_points and stop at 1e-7
+  // (0.1 um, 0.1 urad), far below any depth sensor's noise; the last round fits them all and converges to
+  // 1e-10. On top_grasp's lying cylinder (2,568 points) the refinement took 332 us before, 210 us now.
   std::vector<std::size_t> inliers;
   std::vector<Eigen::Vector3d> fit_pts;
   std::vector<double> res, ts;  // of each inlier: radial residual, axial position
@@ -418,20 +445,24 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
     }
   };
   Tester gate = tester;
-  for (int round = 0; round < 4; ++round) {
+  constexpr int kRounds = 4;
+  for (int round = 0; round < kRounds; ++round) {
+    const bool last = round == kRounds - 1;
     select(best, gate);
     if (n_in < 5) break;
     const auto [tlo, thi] = std::minmax_element(ts.begin(), ts.begin() + std::ptrdiff_t(n_in));
     const double trim = std::min(cfg.end_trim_m, 0.25 * (*thi - *tlo));
     const double lo = *tlo + trim, hi = *thi - trim;
     fit_pts.clear();
-    const double step = std::max(1.0, double(n_in) / std::max(cfg.refine_points, 5));
+    const int budget = last ? cfg.refine_points : cfg.refine_points / 4;
+    const double step = std::max(1.0, double(n_in) / std::max(budget, 5));
     for (double x = 0; x < double(n_in); x += step) {
       const std::size_t i = std::size_t(x);
       if (ts[i] >= lo && ts[i] <= hi) fit_pts.push_back(P[inliers[i]]);
     }
     if (fit_pts.size() < 5) break;
-    refine(fit_pts, constrained ? u : Eigen::Vector3d::Zero(), best);
+    refine(fit_pts, constrained ? u : Eigen::Vector3d::Zero(), best, last ? 1e-10 : 1e-7);
+    if (last) break;  // the gate only serves the next round's selection
     for (std::size_t i = 0; i < n_in; ++i) res[i] = std::abs(res[i]);
     const auto mid = res.begin() + std::ptrdiff_t(n_in / 2);
     std::nth_element(res.begin(), mid, res.begin() + std::ptrdiff_t(n_in));
@@ -477,7 +508,7 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
   std::vector<double> normal_angle(inliers.size());
   for (std::size_t i = 0; i < inliers.size(); ++i) {
     const Eigen::Vector3d& n = N[inliers[i]];
-    normal_angle[i] = std::atan2(n.dot(e2), n.dot(e1));
+    normal_angle[i] = fast_atan2(n.dot(e2), n.dot(e1));
     const double ang = normal_angle[i] * 180 / kPi + 180;  // [0, 360]
     ++bins[std::min(35, int(ang / 10))];
   }

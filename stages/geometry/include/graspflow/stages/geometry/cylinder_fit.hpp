@@ -19,7 +19,9 @@
 // the axis, done jointly. Between rounds the refinement set is re-selected with a gate that tightens to
 // robust_sigma_k x the inliers' robust sigma (1.4826 MAD, never below min_distance_threshold_m), and without
 // the points within end_trim_m of either end of the inlier extent along the axis: rims, lid edges and the
-// blended normals there sit off the lateral surface and would pull the radius out.
+// blended normals there sit off the lateral surface and would pull the radius out. Four rounds; the first
+// three only place the next gate, on a quarter of refine_points and to 1e-7 (m, rad); the last fits them
+// all, to 1e-10.
 //
 // Outputs: axis (unit; mostly-vertical axes point up, others have yaw folded into (-90, 90]), radius, length
 // = inlier extent along the axis, centre of that axis segment (the grasp point), inliers (at
