@@ -1,8 +1,8 @@
 // bench_graph: the shipped graphs end to end.
 //
 //   1. graphs/top_grasp.json on one simulated 640x480 frame (a lying cylinder seen from 0.7 m), embedded,
-//      single-threaded: per-frame latency p50 / p99 over 500 runs after 30 warm-up runs (target p50 <= 3 ms),
-//      and the profiler's per-node table of the timed runs.
+//      single-threaded: per-frame latency p50 / p99 over 500 runs after 30 warm-up runs (target p50 <= 1 ms,
+//      issue 9), and the profiler's per-node table of the timed runs.
 //   1b. graphs/find_cylinders.json the same way on a 640x480 frame of red clutter with four red candidates
 //      (two cylinders, a box, a ball; Kinect noise), one thread: `find_cylinders_frame_ms_p50` (target <= 2
 //      ms), with the number of blobs and of accepted cylinders of that frame.
@@ -150,7 +150,7 @@ int main() {
     }
     figures["top_grasp_frame_ms_p50"] = percentile(ms, 50);
     figures["top_grasp_frame_ms_p99"] = percentile(ms, 99);
-    figures["top_grasp_frame_target_p50_ms"] = 3.0;
+    figures["top_grasp_frame_target_p50_ms"] = 1.0;  // issue 9
     figures["top_grasp_mode"] = gf::to_string(last.mode);
     figures["top_grasp_nodes"] = g.profiler().to_json();
     std::cerr << g.profiler().table();
