@@ -44,6 +44,12 @@ class CylinderRansacNode final : public Stage {
         "the radius changing more than this along the axis: a bowl or a ball, not a cylinder (0 = no test)");
     c.param_double("sphere_ratio", 1.0, 0, 100, "",
                    "a sphere explaining >= this x the cylinder's points: refused as a sphere (0 = no test)");
+    c.param_int(
+        "max_faces", 0, 0, 8, "",
+        "after a flat-face or inlier-share refusal, take out up to this many flat faces (planes whose "
+        "normals do not turn across them: a box touching the cylinder) and fit the rest (0 = never)");
+    c.param_double("face_normal_angle_deg", 15, 1, 45, "deg",
+                   "a face's points: normals within this of its plane's");
     return c;
   }
 
@@ -63,6 +69,8 @@ class CylinderRansacNode final : public Stage {
     cfg_.sphere_ratio = p.get_double("sphere_ratio");
     cfg_.min_normal_turn = p.get_double("min_normal_turn");
     cfg_.max_taper_m = p.get_double("max_taper_m");
+    cfg_.max_faces = int(p.get_int("max_faces"));
+    cfg_.face_normal_angle_deg = p.get_double("face_normal_angle_deg");
   }
 
   void process(Context& ctx) override {

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -413,4 +414,70 @@ TEST(FindCylinders, RealTumFrameHasNoRedCylinder) {
   cv::cvtColor(gf::io::draw_overlay(rgb.mat, s), bgr, cv::COLOR_RGB2BGR);
   fs::create_directories(fs::path(GF_BINARY_DIR) / "accuracy");
   EXPECT_TRUE(cv::imwrite(GF_BINARY_DIR "/accuracy/find_cylinders_o3d_tum.png", bgr));
+}
+
+// A red can touching a red box (1 mm apart: one red region, no depth jump between them where they meet),
+// standing (60 %) or lying along the box's face, 30 scenes from random viewpoints with Kinect noise.
+static Tally cans_touching_red_boxes(unsigned seed, bool print) {
+  gf::Graph g = gf::testing::load_graph("graphs/find_cylinders.json");
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> yaw(-180, 180), rad(0.025, 0.045), len(0.08, 0.16), side(0.08, 0.16),
+      coin(0, 1);
+  Tally t;
+  for (int i = 0; i < 30; ++i) {
+    gf::sim::World w;
+    w.camera.depth_jitter_ms = 0;
+    gf::sim::Object box;
+    box.id = "box";
+    box.shape = gf::sim::Shape::Box;
+    box.color = {200, 25, 25};
+    box.size = {side(rng), side(rng), side(rng) * 1.5};
+    box.yaw_deg = yaw(rng);
+    box.position = {0, 0, box.size.z() / 2};
+    gf::sim::Object can;
+    can.id = "can";
+    can.shape = gf::sim::Shape::Cylinder;
+    can.color = {190, 22, 22};
+    can.radius = rad(rng);
+    can.length = len(rng);
+    can.standing = coin(rng) < 0.6;
+    const double y = box.yaw_deg * 3.14159265358979 / 180;
+    const Eigen::Vector3d ax(std::cos(y), std::sin(y), 0);
+    const Eigen::Vector3d c = (box.size.x() / 2 + can.radius + 0.001) * ax;  // against the +x face
+    can.yaw_deg = box.yaw_deg + 90;                                          // lying: along that face
+    can.position = {c.x(), c.y(), can.standing ? can.length / 2 : can.radius};
+    w.objects = {box, can};
+    gf::sim::Simulator sim(w, 70 + unsigned(i));
+    const gf::sim::Frame f = sim.render(gf::testing::random_clutter_view(rng), 1'000'000'000);
+    const gf::Frame out = g.run(gf::testing::graph_inputs(f, sim.camera()), f.rgb_ts_ns);
+    score(out.output("cylinders").get<gf::PacketList>(), truths(w, f, Eigen::Isometry3d::Identity(), nullptr),
+          t, "touch " + std::to_string(i));
+    if (print)
+      for (const auto& r : out.output("rejected").get<gf::Rejections>().items)
+        std::printf("   touch %d (%s): %s\n", i, can.standing ? "standing" : "lying", r.reason.c_str());
+  }
+  return t;
+}
+
+// Nine seeds of 30 scenes (168 cans in full view). Before cylinder_ransac took faces out (max_faces 0):
+// 65 found, 3 false (wrong fits of touching cans, at 23.8, 73.1 and 25.3 mm). With max_faces 3: 129 found,
+// 4 false (those three and a 43.7 mm fit to what one face left of a box). Open: nothing else may be
+// reported as a cylinder; the bounds hold today's figures so that neither gets worse. GF_TOUCH_SEED=n runs
+// one other seed's 30 scenes and prints its figures instead.
+TEST(FindCylinders, CansTouchingRedBoxes) {
+  if (const char* env = std::getenv("GF_TOUCH_SEED")) {
+    const Tally t = cans_touching_red_boxes(unsigned(std::atoi(env)), true);
+    std::printf("touching (seed %s): %d/%d found, %d false\n", env, t.found, t.required, t.false_pos);
+    return;
+  }
+  int found = 0, required = 0, false_pos = 0;
+  for (unsigned seed : {31u, 4242u, 977u, 1u, 2u, 3u, 4u, 5u, 6u}) {
+    const Tally t = cans_touching_red_boxes(seed, false);
+    std::printf("touching (seed %u): %d/%d found, %d false\n", seed, t.found, t.required, t.false_pos);
+    found += t.found, required += t.required, false_pos += t.false_pos;
+  }
+  std::printf("cans touching red boxes: %d/%d found, %d false\n", found, required, false_pos);
+  EXPECT_GE(required, 150);
+  EXPECT_GE(found, required * 3 / 4);  // 65 before faces were taken out
+  EXPECT_LE(false_pos, 4);
 }

@@ -18,6 +18,7 @@ inline geometry::CylinderConfig find_cylinders_fit() {  // its `fit` (free axis,
   c.normal_angle_deg = 30;
   c.min_inlier_ratio = 0.5;
   c.min_points = 40;
+  c.max_faces = 3;
   return c;
 }
 

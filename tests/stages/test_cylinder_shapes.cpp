@@ -112,7 +112,8 @@ TEST(CylinderShapes, RandomPoseBoxesAreNotCylinders) {
     int pts = 0;
     const Cylinder c = fit_shape(s, 100, random_view(rng, b.center, dist(rng)), 200 + unsigned(i), &pts);
     accepted += c.valid;
-    by_radius += c.reason.find("radius_range_m") != std::string::npos;
+    // The first reason (a refit after taking faces out appends its own after "; with").
+    by_radius += c.reason.substr(0, c.reason.find("; with")).find("radius_range_m") != std::string::npos;
     flat += c.reason.find("flat faces") != std::string::npos;
     if (c.valid || c.reason.find("flat faces") == std::string::npos)
       std::printf("  box %d (%d points): %s\n", i, pts, c.valid ? "ACCEPTED" : c.reason.c_str());

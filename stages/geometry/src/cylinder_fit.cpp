@@ -10,6 +10,7 @@
 
 #include <Eigen/Dense>
 
+#include "graspflow/stages/geometry/plane_fit.hpp"
 #include "msac.hpp"
 #include "rng.hpp"
 
@@ -355,7 +356,10 @@ double axis_yaw_deg(const Eigen::Vector3d& axis) {
   return y;
 }
 
-Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
+namespace {
+
+// One cylinder fit to the whole cloud.
+Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg) {
   const auto& P = cloud.xyz;
   const auto& N = cloud.normals;
   if (N.size() != P.size())
@@ -611,6 +615,132 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
     out.valid = true;
   }
   return out;
+}
+
+// How far the normals of a plane's inliers turn across the patch, along either in-plane principal
+// direction d of their positions: |slope of n.d over p.d| x the patch's extent along d (its 5-95 % range),
+// the larger of the two. The tangent strip of a curved surface turns by its width / radius (2 sin(angle) for
+// the strip a normal-angle test of `angle` admits on a cylinder), a flat face by nothing but noise.
+double normal_turn_across(const Points& cloud, const std::vector<std::size_t>& inl, const Plane& pl) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (std::size_t k : inl) mean += cloud.xyz[k];
+  mean /= double(inl.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (std::size_t k : inl) {
+    const Eigen::Vector3d q = cloud.xyz[k] - mean;
+    cov += q * q.transpose();
+  }
+  const Eigen::Vector3d n = pl.normal;
+  const Eigen::Matrix3d flat = (Eigen::Matrix3d::Identity() - n * n.transpose());
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(flat * cov * flat);
+  double turn = 0;
+  std::vector<double> x(inl.size());
+  for (int e = 1; e <= 2; ++e) {  // the two in-plane directions (the smallest eigenvalue is the normal's)
+    const Eigen::Vector3d d = eig.eigenvectors().col(e);
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (std::size_t i = 0; i < inl.size(); ++i) {
+      x[i] = (cloud.xyz[inl[i]] - mean).dot(d);
+      const double y = cloud.normals[inl[i]].dot(d);
+      sx += x[i], sy += y, sxx += x[i] * x[i], sxy += x[i] * y;
+    }
+    const double m = double(inl.size()), var = sxx - sx * sx / m;
+    if (var <= 0) continue;
+    const double slope = (sxy - sx * sy / m) / var;
+    const auto lo = x.begin() + std::ptrdiff_t(0.05 * m), hi = x.begin() + std::ptrdiff_t(0.95 * (m - 1));
+    std::nth_element(x.begin(), lo, x.end());
+    const double x_lo = *lo;
+    std::nth_element(x.begin(), hi, x.end());
+    turn = std::max(turn, std::abs(slope) * (*hi - x_lo));
+  }
+  return turn;
+}
+
+bool refused_for_faces_or_share(const Cylinder& c) {
+  return !c.valid && (c.reason.find("flat faces") != std::string::npos ||
+                      c.reason.find("min_inlier_ratio") != std::string::npos);
+}
+
+}  // namespace
+
+Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
+  Cylinder out = fit_one(cloud, cfg);
+  if (cfg.max_faces <= 0 || !refused_for_faces_or_share(out)) return out;
+  // Refused for flat faces or a low share: the region may hold a cylinder and the faces of a box of its
+  // colour (a can against a red box). Take out up to max_faces planes whose normals do not turn across them
+  // (found with inlier normals within face_normal_angle_deg of the plane's, taken out within twice that, so
+  // that the face's noisier normals go with it), then fit what remains once.
+  const double face_angle = cfg.face_normal_angle_deg * kPi / 180;
+  const double cos_take = std::cos(std::min(2 * face_angle, 0.5 * kPi));
+  Points rest;
+  rest.xyz = cloud.xyz;
+  rest.normals = cloud.normals;
+  std::vector<Eigen::Vector4d> faces;  // outward normal (towards the points' normals), offset
+  while (int(faces.size()) < cfg.max_faces) {
+    PlaneConfig pc;
+    pc.distance_threshold_m = cfg.distance_threshold_m;
+    pc.normal_angle_deg = cfg.face_normal_angle_deg;
+    pc.min_inliers = cfg.min_points;
+    pc.seed = cfg.seed + faces.size();
+    pc.point_normal_hypotheses = true;
+    pc.score_points = cfg.score_points;
+    std::vector<std::size_t> inl;
+    const Plane pl = fit_plane(rest, pc, &inl);
+    if (!pl.valid || int(inl.size()) < cfg.min_points ||
+        normal_turn_across(rest, inl, pl) >= std::sin(face_angle))
+      break;
+    Eigen::Vector3d mean_n = Eigen::Vector3d::Zero();
+    for (std::size_t k : inl) mean_n += rest.normals[k];
+    const double sign = mean_n.dot(pl.normal) < 0 ? -1 : 1;
+    faces.emplace_back(sign * pl.normal.x(), sign * pl.normal.y(), sign * pl.normal.z(), sign * pl.d);
+    Points next;
+    for (std::size_t k = 0; k < rest.xyz.size(); ++k) {
+      const bool on_face = std::abs(pl.normal.dot(rest.xyz[k]) + pl.d) <= cfg.distance_threshold_m &&
+                           std::abs(pl.normal.dot(rest.normals[k])) >= cos_take;
+      if (!on_face) next.xyz.push_back(rest.xyz[k]), next.normals.push_back(rest.normals[k]);
+    }
+    rest = std::move(next);
+  }
+  if (faces.empty()) return out;
+  const int n = int(faces.size());
+  const std::string taken =
+      "; with " + std::to_string(n) + " flat face" + (n > 1 ? "s" : "") + " taken out: ";
+  Cylinder again = fit_one(rest, cfg);
+  if (!again.valid) {
+    out.reason += taken + again.reason;
+    return out;
+  }
+  // What is left of a box once its faces are out is its rounded edges and corners, which a cylinder fits
+  // from inside the box: behind every face and within half a radius of tangent to two of them (not counting
+  // a face across the axis, as a standing can's lid is). A can against a box is in front of the face it
+  // touches.
+  int behind = 0, inscribed = 0;
+  for (const auto& f : faces) {
+    const double s = f.head<3>().dot(again.center) + f.w();
+    behind += s < 0;
+    inscribed += s <= -0.5 * again.radius_m && s >= -1.5 * again.radius_m &&
+                 std::abs(f.head<3>().dot(again.axis)) < std::cos(kPi / 6);
+  }
+  // The second fit sees less of the region, and must show more of its cylinder: a band shorter than its
+  // radius, at the edge of what a box's faces left, does not fix a radius.
+  if (again.length_m < again.radius_m) {
+    char buf[160];
+    std::snprintf(
+        buf, sizeof buf,
+        "the fit (radius %.1f mm) is %.1f mm long, shorter than its radius: too little of a cylinder",
+        1e3 * again.radius_m, 1e3 * again.length_m);
+    out.reason += taken + buf;
+    return out;
+  }
+  if (behind == n && inscribed >= 2) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "the fit (radius %.1f mm) lies inside the faces, within half a radius of tangent to %d of "
+                  "them: a box's rounded edge or corner, not a cylinder",
+                  1e3 * again.radius_m, inscribed);
+    out.reason += taken + buf;
+    return out;
+  }
+  return again;
 }
 
 }  // namespace gf::geometry

@@ -60,19 +60,26 @@ Plane fit_plane(const Points& cloud, const PlaneConfig& cfg, std::vector<std::si
       return out;
     }
   }
-  auto draw = [&]() -> const Eigen::Vector3d& {
-    return pool.empty() ? P[rng.below(P.size())] : P[pool[rng.below(pool.size())]];
-  };
+  auto draw_index = [&]() { return pool.empty() ? rng.below(P.size()) : pool[rng.below(pool.size())]; };
+  auto draw = [&]() -> const Eigen::Vector3d& { return P[draw_index()]; };
+  const bool one_point = cfg.point_normal_hypotheses && cloud.normals.size() == P.size();
 
   PlaneModel best{Eigen::Vector3d::UnitZ(), 0};
   double best_cost = std::numeric_limits<double>::infinity();
   int best_inl = 0;
   long needed = cfg.max_iterations;
   for (int it = 0; it < cfg.max_iterations && it < needed; ++it) {
-    const auto& a = draw();
-    const auto& b = draw();
-    const auto& c = draw();
-    Eigen::Vector3d n = (b - a).cross(c - a);
+    Eigen::Vector3d n, a;
+    if (one_point) {  // the plane through a point, across its normal
+      const std::size_t i = draw_index();
+      a = P[i];
+      n = cloud.normals[i];
+    } else {
+      a = draw();
+      const auto& b = draw();
+      const auto& c = draw();
+      n = (b - a).cross(c - a);
+    }
     const double len = n.norm();
     if (len < 1e-9) continue;
     n /= len;
@@ -84,7 +91,8 @@ Plane fit_plane(const Points& cloud, const PlaneConfig& cfg, std::vector<std::si
       best_cost = score.cost;
       best = m;
       best_inl = score.inliers;
-      needed = detail::ransac_iterations(double(score.inliers) / double(sample.size()), 3, cfg.confidence);
+      needed = detail::ransac_iterations(double(score.inliers) / double(sample.size()), one_point ? 1 : 3,
+                                         cfg.confidence);
     }
   }
   if (best_inl == 0) {

@@ -26,6 +26,10 @@ struct PlaneConfig {
   std::uint64_t seed = 1;
   int score_points = 1000;
   double confidence = 0.999;
+  // Hypotheses from one point and its normal instead of three points (needs normals): a plane holding a
+  // share w of the points then takes log(1 - confidence) / log(1 - w) hypotheses, not ... / log(1 - w^3)
+  // (13 instead of 105 at w = 0.4). Smoothed normals tilt the hypothesis; the least-squares refit mends it.
+  bool point_normal_hypotheses = false;
 };
 
 // The plane and, when `inliers` is given, the indices of its inliers.
