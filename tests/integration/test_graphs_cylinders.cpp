@@ -452,18 +452,36 @@ static Tally cans_touching_red_boxes(unsigned seed, bool print) {
     const gf::Frame out = g.run(gf::testing::graph_inputs(f, sim.camera()), f.rgb_ts_ns);
     score(out.output("cylinders").get<gf::PacketList>(), truths(w, f, Eigen::Isometry3d::Identity(), nullptr),
           t, "touch " + std::to_string(i));
-    if (print)
+    if (print) {  // the overlay, to look at: build/accuracy/touch/seed<seed>_<scene>.png
+      std::vector<gf::Cylinder> all;
+      const auto& cl = out.output("cylinders").get<gf::PacketList>();
+      for (std::size_t k = 0; k < cl.size(); ++k) all.push_back(cl.get<gf::Cylinder>(k));
+      gf::io::OverlayScene s;
+      const auto cam = sim.camera();
+      s.camera = &cam;
+      s.cylinders = &all;
+      s.rejected = &out.output("rejected").get<gf::Rejections>();
+      cv::Mat bgr;
+      cv::cvtColor(gf::io::draw_overlay(f.rgb, s), bgr, cv::COLOR_RGB2BGR);
+      const fs::path dir = fs::path(GF_BINARY_DIR) / "accuracy" / "touch";
+      fs::create_directories(dir);
+      cv::imwrite((dir / ("seed" + std::to_string(seed) + "_" + std::to_string(i) + ".png")).string(), bgr);
       for (const auto& r : out.output("rejected").get<gf::Rejections>().items)
         std::printf("   touch %d (%s): %s\n", i, can.standing ? "standing" : "lying", r.reason.c_str());
+    }
   }
   return t;
 }
 
 // Nine seeds of 30 scenes (168 cans in full view). Before cylinder_ransac took faces out (max_faces 0):
 // 65 found, 3 false (wrong fits of touching cans, at 23.8, 73.1 and 25.3 mm). With max_faces 3: 129 found,
-// 4 false (those three and a 43.7 mm fit to what one face left of a box). Open: nothing else may be
-// reported as a cylinder; the bounds hold today's figures so that neither gets worse. GF_TOUCH_SEED=n runs
-// one other seed's 30 scenes and prints its figures instead.
+// 4 false (those three and a 43.7 mm fit to what one face left of a box). With the inlier extent parted at
+// gaps and the first fit refined again on what the faces leave: 132 found, the same 4 false (15 seeds
+// nobody scored while building, 100-1500: 211 -> 215 of 290 found, 6 false before and after). Most cans
+// still missed are hidden behind their box but for a strip (the visible arc under min_arc_deg). Open:
+// nothing else may be reported as a cylinder; the bounds hold today's figures so that neither gets worse.
+// GF_TOUCH_SEED=n runs one other seed's 30 scenes, prints every refusal and writes each scene's overlay
+// to build/accuracy/touch/.
 TEST(FindCylinders, CansTouchingRedBoxes) {
   if (const char* env = std::getenv("GF_TOUCH_SEED")) {
     const Tally t = cans_touching_red_boxes(unsigned(std::atoi(env)), true);
@@ -478,6 +496,6 @@ TEST(FindCylinders, CansTouchingRedBoxes) {
   }
   std::printf("cans touching red boxes: %d/%d found, %d false\n", found, required, false_pos);
   EXPECT_GE(required, 150);
-  EXPECT_GE(found, required * 3 / 4);  // 65 before faces were taken out
+  EXPECT_GE(found, 132);  // 65 before faces were taken out, 129 before the gap-parted extent
   EXPECT_LE(false_pos, 4);
 }

@@ -198,6 +198,36 @@ TEST(CylinderFit, StandingFreeAxis) {
   EXPECT_LE((c.center - cyl.center).norm(), 0.005);
 }
 
+// Points on the cylinder's surface but far along its axis, beyond a gap (a box's edge that crosses the
+// surface above a standing can's lid), are inliers; they neither lengthen the can nor move its lid away
+// from the lid's points (which count in the share). Without the gap test: length 0.26 m (0.12 without the
+// strays) and share 0.65 (0.98), the lid lost.
+TEST(CylinderFit, StrayInliersBeyondAGapDoNotLengthenTheCan) {
+  const Camera cam;
+  synth::Scene s;
+  const synth::Cyl cyl{{0, 0, 0.06}, {0, 0, 1}, 0.035, 0.12};
+  s.cylinders.push_back(cyl);
+  const auto T = synth::look_at({0.45, 0.15, 0.55}, cyl.center, Eigen::Vector3d::UnitZ());
+  const synth::Render r = synth::render(s, cam, T);
+  Points cloud = masked_cloud(r.depth, cam, r.mask(10), T);
+  ASSERT_GT(cloud.xyz.size(), 300u);
+  const Cylinder whole = fit_cylinder(cloud);
+  ASSERT_TRUE(whole.valid) << whole.reason;
+  // Three points 0.08-0.14 m above the lid, on the wall's line, facing out.
+  for (double z : {0.20, 0.23, 0.26}) {
+    const Eigen::Vector3d n = Eigen::Vector3d(0.45, 0.15, 0).normalized();
+    cloud.xyz.push_back(Eigen::Vector3d(0, 0, z) + 0.035 * n);
+    cloud.normals.push_back(n);
+  }
+  const Cylinder c = fit_cylinder(cloud);
+  ASSERT_TRUE(c.valid) << c.reason;
+  EXPECT_NEAR(c.length_m, whole.length_m, 0.002);
+  EXPECT_LE((c.center - whole.center).norm(), 0.002);
+  EXPECT_NEAR(c.inlier_ratio, whole.inlier_ratio, 0.02);  // the lid still counts
+  std::printf("stray inliers: length %.4f m (without them %.4f), share %.2f (%.2f)\n", c.length_m,
+              whole.length_m, c.inlier_ratio, whole.inlier_ratio);
+}
+
 // A red box is not a cylinder: refused with a reason.
 TEST(CylinderFit, BoxIsRefused) {
   const Camera cam;

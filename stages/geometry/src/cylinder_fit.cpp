@@ -358,8 +358,48 @@ double axis_yaw_deg(const Eigen::Vector3d& axis) {
 
 namespace {
 
-// One cylinder fit to the whole cloud.
-Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg) {
+// The inliers' extent along the axis (positions t, times sign): that of the run holding the most of them,
+// runs parted by a gap wider than `gap`. A stray inlier far along the axis (a box's edge that crosses the
+// cylinder's surface beyond its lid) then neither lengthens the cylinder nor moves its lid away from the
+// lid's points. Binned at gap / 2, so a gap of two empty bins (at least `gap` wide) parts two runs.
+std::pair<double, double> inlier_extent(const std::vector<double>& ts, double sign, double gap) {
+  if (ts.empty()) return {0, 0};
+  const auto [lo_it, hi_it] = std::minmax_element(ts.begin(), ts.end());
+  const double lo = std::min(sign * *lo_it, sign * *hi_it), hi = std::max(sign * *lo_it, sign * *hi_it);
+  const double w = 0.5 * gap;
+  const std::size_t nb = std::min<std::size_t>(std::size_t((hi - lo) / w) + 1, 1 << 14);
+  const double scale = double(nb) / std::max(hi - lo, 1e-12) * (1 - 1e-12);
+  std::vector<int> count(nb, 0);
+  for (double t : ts) ++count[std::min(nb - 1, std::size_t((sign * t - lo) * scale))];
+  std::size_t best_a = 0, best_b = nb - 1;  // the run [a, b] of bins with the most points
+  int best_n = -1;
+  for (std::size_t a = 0; a < nb;) {
+    if (count[a] == 0) {
+      ++a;
+      continue;
+    }
+    std::size_t b = a, last = a;
+    int n = 0;
+    while (b < nb && b <= last + 2) {  // two empty bins in a row end the run
+      if (count[b]) n += count[b], last = b;
+      ++b;
+    }
+    if (n > best_n) best_n = n, best_a = a, best_b = last;
+    a = last + 1;
+  }
+  if (best_a == 0 && best_b == nb - 1) return {lo, hi};
+  double tmin = std::numeric_limits<double>::infinity(), tmax = -tmin;
+  for (double t : ts) {
+    const double st = sign * t;
+    const std::size_t k = std::min(nb - 1, std::size_t((st - lo) * scale));
+    if (k >= best_a && k <= best_b) tmin = std::min(tmin, st), tmax = std::max(tmax, st);
+  }
+  return {tmin, tmax};
+}
+
+// One cylinder fit to the whole cloud: from the best RANSAC hypothesis, or from `start` when given (a
+// model found on a larger cloud, refined and tested on this one).
+Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* start = nullptr) {
   const auto& P = cloud.xyz;
   const auto& N = cloud.normals;
   if (N.size() != P.size())
@@ -393,6 +433,7 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg) {
   int best_inl = 0;
   long needed = cfg.max_iterations;
   int it = 0;
+  if (start) best = *start, best_inl = 1, needed = 0;
   for (; it < cfg.max_iterations && it < needed; ++it) {
     const std::size_t i = rng.below(P.size()), j = rng.below(P.size());
     if (i == j) continue;
@@ -487,12 +528,9 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg) {
     sign = -1;
   }
   a *= sign;
-  double tmin = std::numeric_limits<double>::infinity(), tmax = -tmin, ss = 0;
-  for (std::size_t i = 0; i < inliers.size(); ++i) {
-    tmin = std::min(tmin, sign * ts[i]);  // the axial position along a (exactly -t when a = -best.a)
-    tmax = std::max(tmax, sign * ts[i]);
-    ss += res[i] * res[i];
-  }
+  double ss = 0;
+  for (std::size_t i = 0; i < inliers.size(); ++i) ss += res[i] * res[i];
+  const auto [tmin, tmax] = inlier_extent(ts, sign, 3 * cfg.distance_threshold_m);
   out.axis = a;
   out.radius_m = best.r;
   out.inliers = int(inliers.size());
@@ -705,6 +743,14 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
   const std::string taken =
       "; with " + std::to_string(n) + " flat face" + (n > 1 ? "s" : "") + " taken out: ";
   Cylinder again = fit_one(rest, cfg);
+  // The first fit was refused for its share alone (it passed the shape tests): it may be the can, which
+  // the box's points outnumbered, while the refit took what the faces left of the box. Refine it on what
+  // remains too, and take it where the refit is refused.
+  if (!again.valid && out.reason.find("min_inlier_ratio") != std::string::npos) {
+    const Model first{out.center, out.axis, out.radius_m};
+    Cylinder from_first = fit_one(rest, cfg, &first);
+    if (from_first.valid) again = std::move(from_first);
+  }
   if (!again.valid) {
     out.reason += taken + again.reason;
     return out;

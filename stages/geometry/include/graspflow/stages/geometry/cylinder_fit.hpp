@@ -24,10 +24,12 @@
 // all, to 1e-10.
 //
 // Outputs: axis (unit; mostly-vertical axes point up, others have yaw folded into (-90, 90]), radius, length
-// = inlier extent along the axis, centre of that axis segment (the grasp point), inliers (at
-// distance_threshold_m), inlier_ratio (lateral inliers plus lid points: inside the radius at either end,
-// normals along the axis; over all points), arc_deg, rms. Shape tests come before the radius window, so a box
-// or a ball is refused for what it is:
+// = inlier extent along the axis (that of the run holding most inliers, runs parted by gaps over 3 x
+// distance_threshold_m: a stray inlier beyond a gap, such as a box edge crossing the surface above a lid,
+// neither lengthens the can nor parts its lid from it), centre of that axis segment (the grasp point),
+// inliers (at distance_threshold_m), inlier_ratio (lateral inliers plus lid points: inside the radius at
+// either end, normals along the axis; over all points), arc_deg, rms. Shape tests come before the radius
+// window, so a box or a ball is refused for what it is:
 //   - flat faces: the inlier normals cover less than min_arc_deg around the axis (10-degree bins holding
 //     >= 2% of the inliers: a box gives one per face, the visible half of a cylinder about 14), or the
 //     normals turn around the axis less than min_normal_turn x as fast as the points do (the median over
@@ -55,11 +57,13 @@
 // face_normal_angle_deg). A plane counts as a face only when its normals do not turn across it: the
 // tangent strip of a cylinder turns by about 2 sin(angle), a face by noise; below sin(angle) it is a face.
 // The points within the distance threshold whose normals lie within twice that angle go with it, and what
-// remains is fitted once, with every test above. That second fit is refused too when it lies behind every
-// face taken out and within half a radius of tangent to two of them (axis not across them: a box's rounded
-// edge or corner, which a cylinder fits from inside the box), or when it is shorter than its radius. The
-// first refusal's reason stays first, the second's follows ("; with 2 flat faces taken out: ..."). On
-// simulated cans touching red boxes (test_graphs_cylinders): 129/168 found instead of 65.
+// remains is fitted once, with every test above; when the first fit was refused for its share alone (it
+// passed the shape tests: the can, outnumbered by the box) and the refit is refused, the first fit's model
+// is refined and tested again on what remains, and taken if it holds. That second fit is refused too when it
+// lies behind every face taken out and within half a radius of tangent to two of them (axis not across them:
+// a box's rounded edge or corner, which a cylinder fits from inside the box), or when it is shorter than its
+// radius. The first refusal's reason stays first, the second's follows ("; with 2 flat faces taken out:
+// ..."). On simulated cans touching red boxes (test_graphs_cylinders): 132/168 found instead of 65.
 #pragma once
 
 #include <cstdint>
