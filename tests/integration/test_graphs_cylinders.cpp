@@ -416,6 +416,30 @@ TEST(FindCylinders, RealTumFrameHasNoRedCylinder) {
   EXPECT_TRUE(cv::imwrite(GF_BINARY_DIR "/accuracy/find_cylinders_o3d_tum.png", bgr));
 }
 
+// The overlay of what find_cylinders reported on a simulated frame (cylinders drawn in the camera frame),
+// to look at: build/accuracy/touch/<name>.png.
+static void write_overlay(const gf::sim::Frame& f, const gf::Camera& cam, const gf::Frame& out,
+                          const std::string& name) {
+  const auto& cl = out.output("cylinders").get<gf::PacketList>();
+  std::vector<gf::Cylinder> all;
+  const Eigen::Isometry3d T_cw = f.T_world_camera.inverse();
+  for (std::size_t k = 0; k < cl.size(); ++k) {
+    gf::Cylinder c = cl.get<gf::Cylinder>(k);
+    c.center = T_cw * c.center;
+    c.axis = T_cw.linear() * c.axis;
+    all.push_back(c);
+  }
+  gf::io::OverlayScene s;
+  s.camera = &cam;
+  s.cylinders = &all;
+  s.rejected = &out.output("rejected").get<gf::Rejections>();
+  cv::Mat bgr;
+  cv::cvtColor(gf::io::draw_overlay(f.rgb, s), bgr, cv::COLOR_RGB2BGR);
+  const fs::path dir = fs::path(GF_BINARY_DIR) / "accuracy" / "touch";
+  fs::create_directories(dir);
+  cv::imwrite((dir / (name + ".png")).string(), bgr);
+}
+
 // A red can touching a red box (1 mm apart: one red region, no depth jump between them where they meet),
 // standing (60 %) or lying along the box's face, 30 scenes from random viewpoints with Kinect noise.
 static Tally cans_touching_red_boxes(unsigned seed, bool print) {
@@ -452,20 +476,8 @@ static Tally cans_touching_red_boxes(unsigned seed, bool print) {
     const gf::Frame out = g.run(gf::testing::graph_inputs(f, sim.camera()), f.rgb_ts_ns);
     score(out.output("cylinders").get<gf::PacketList>(), truths(w, f, Eigen::Isometry3d::Identity(), nullptr),
           t, "touch " + std::to_string(i));
-    if (print) {  // the overlay, to look at: build/accuracy/touch/seed<seed>_<scene>.png
-      std::vector<gf::Cylinder> all;
-      const auto& cl = out.output("cylinders").get<gf::PacketList>();
-      for (std::size_t k = 0; k < cl.size(); ++k) all.push_back(cl.get<gf::Cylinder>(k));
-      gf::io::OverlayScene s;
-      const auto cam = sim.camera();
-      s.camera = &cam;
-      s.cylinders = &all;
-      s.rejected = &out.output("rejected").get<gf::Rejections>();
-      cv::Mat bgr;
-      cv::cvtColor(gf::io::draw_overlay(f.rgb, s), bgr, cv::COLOR_RGB2BGR);
-      const fs::path dir = fs::path(GF_BINARY_DIR) / "accuracy" / "touch";
-      fs::create_directories(dir);
-      cv::imwrite((dir / ("seed" + std::to_string(seed) + "_" + std::to_string(i) + ".png")).string(), bgr);
+    if (print) {
+      write_overlay(f, sim.camera(), out, "seed" + std::to_string(seed) + "_" + std::to_string(i));
       for (const auto& r : out.output("rejected").get<gf::Rejections>().items)
         std::printf("   touch %d (%s): %s\n", i, can.standing ? "standing" : "lying", r.reason.c_str());
     }
@@ -498,4 +510,95 @@ TEST(FindCylinders, CansTouchingRedBoxes) {
   EXPECT_GE(required, 150);
   EXPECT_GE(found, 132);  // 65 before faces were taken out, 129 before the gap-parted extent
   EXPECT_LE(false_pos, 4);
+}
+
+// Two red objects touching (1 mm apart) side by side, 30 scenes from random viewpoints per seed: two cans
+// standing, two cans lying (parallel), a standing can and a red ball, a lying can and a ball. Each can in
+// full view must be found and the ball never reported. Measured (three seeds, 90 scenes each):
+//   - cans standing side by side: 56/108 found, 0 false; lying: 111/179 found, 1 false. Open: two cans
+//     that make one red region give one fit (cylinder_ransac fits one cylinder per region), and often
+//     none when neither holds half of the points;
+//   - a can and a ball: 145/147 found. The ball, part-hidden by the can, was reported as a cylinder in 16
+//     of 180 scenes while the sphere test needed the normals to tilt at least half as fast as on a sphere
+//     (a part-hidden ball's tilt measures 0.2-0.5); with a sphere that explains 1.2 x the cylinder's points
+//     0.2 suffices: 7 of 180 (can label bands: sphere/cylinder at most 1.05 on 30 simulated, 1.04 on the
+//     real uois soup can). Open: the 7.
+// GF_PAIR_SEED=n runs one other seed, prints every refusal and writes each scene's overlay to
+// build/accuracy/touch/.
+enum class Pair { StandingCans, LyingCans, StandingCanAndBall, LyingCanAndBall };
+static Tally touching_pairs(unsigned seed, Pair kind, bool print) {
+  gf::Graph g = gf::testing::load_graph("graphs/find_cylinders.json");
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> yaw(-180, 180), rad(0.025, 0.045), len(0.08, 0.16);
+  const bool standing = kind == Pair::StandingCans || kind == Pair::StandingCanAndBall;
+  const bool ball = kind == Pair::StandingCanAndBall || kind == Pair::LyingCanAndBall;
+  Tally t;
+  for (int i = 0; i < 30; ++i) {
+    gf::sim::World w;
+    w.camera.depth_jitter_ms = 0;
+    const double y = yaw(rng);
+    const Eigen::Vector3d side(std::cos(y * 3.14159265358979 / 180), std::sin(y * 3.14159265358979 / 180), 0);
+    gf::sim::Object a;
+    a.id = "a";
+    a.shape = gf::sim::Shape::Cylinder;
+    a.color = {190, 22, 22};
+    a.radius = rad(rng);
+    a.length = len(rng);
+    a.standing = standing;
+    a.yaw_deg = y + 90;  // lying: across `side`, so that two lying cans lie parallel
+    a.position = {0, 0, standing ? a.length / 2 : a.radius};
+    gf::sim::Object b = a;
+    b.id = "b";
+    b.radius = rad(rng);
+    if (ball) {
+      b.shape = gf::sim::Shape::Sphere;
+      b.color = {200, 30, 25};
+    } else {
+      b.length = len(rng);
+      b.color = {195, 25, 20};
+    }
+    const Eigen::Vector3d c = (a.radius + b.radius + 0.001) * side;
+    b.position = {c.x(), c.y(), ball ? b.radius : (standing ? b.length / 2 : b.radius)};
+    w.objects = {a, b};
+    gf::sim::Simulator sim(w, 170 + unsigned(i));
+    const gf::sim::Frame f = sim.render(gf::testing::random_clutter_view(rng), 1'000'000'000);
+    const gf::Frame out = g.run(gf::testing::graph_inputs(f, sim.camera()), f.rgb_ts_ns);
+    score(out.output("cylinders").get<gf::PacketList>(), truths(w, f, Eigen::Isometry3d::Identity(), nullptr),
+          t, "pair " + std::to_string(i));
+    if (print) {
+      write_overlay(
+          f, sim.camera(), out,
+          "pair" + std::to_string(int(kind)) + "_seed" + std::to_string(seed) + "_" + std::to_string(i));
+      for (const auto& r : out.output("rejected").get<gf::Rejections>().items)
+        std::printf("   pair %d: %s\n", i, r.reason.c_str());
+    }
+  }
+  return t;
+}
+
+TEST(FindCylinders, CansTouchingCansAndBalls) {
+  const char* names[] = {"cans standing side by side", "cans lying side by side", "a standing can and a ball",
+                         "a lying can and a ball"};
+  struct Bound {
+    int found, false_pos;  // today's figures: neither may get worse
+  };
+  const Bound bounds[] = {{56, 0}, {111, 1}, {55, 2}, {90, 5}};
+  const char* env = std::getenv("GF_PAIR_SEED");
+  for (int k = 0; k < 4; ++k) {
+    SCOPED_TRACE(names[k]);
+    if (env) {
+      const Tally t = touching_pairs(unsigned(std::atoi(env)), Pair(k), true);
+      std::printf("%s (seed %s): %d/%d found, %d false\n", names[k], env, t.found, t.required, t.false_pos);
+      continue;
+    }
+    int found = 0, required = 0, false_pos = 0;
+    for (unsigned seed : {11u, 12u, 13u}) {
+      const Tally t = touching_pairs(seed, Pair(k), false);
+      found += t.found, required += t.required, false_pos += t.false_pos;
+    }
+    std::printf("%s: %d/%d found, %d false\n", names[k], found, required, false_pos);
+    EXPECT_GE(required, 50);
+    EXPECT_GE(found, bounds[k].found);
+    EXPECT_LE(false_pos, bounds[k].false_pos);
+  }
 }

@@ -1,6 +1,7 @@
 #include "graspflow/stages/geometry/cylinder_fit.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -359,18 +360,19 @@ double axis_yaw_deg(const Eigen::Vector3d& axis) {
 namespace {
 
 // The inliers' extent along the axis (positions t, times sign): that of the run holding the most of them,
-// runs parted by a gap wider than `gap`. A stray inlier far along the axis (a box's edge that crosses the
-// cylinder's surface beyond its lid) then neither lengthens the cylinder nor moves its lid away from the
-// lid's points. Binned at gap / 2, so a gap of two empty bins (at least `gap` wide) parts two runs.
-std::pair<double, double> inlier_extent(const std::vector<double>& ts, double sign, double gap) {
+// runs parted where two bins of width `bin` in a row hold no inlier (a gap over 3 x bin always parts, one
+// under 2 x bin never). A stray inlier far along the axis (a box's edge that crosses the cylinder's surface
+// beyond its lid) then neither lengthens the cylinder nor moves its lid away from the lid's points.
+std::pair<double, double> inlier_extent(const std::vector<double>& ts, double sign, double bin) {
   if (ts.empty()) return {0, 0};
   const auto [lo_it, hi_it] = std::minmax_element(ts.begin(), ts.end());
   const double lo = std::min(sign * *lo_it, sign * *hi_it), hi = std::max(sign * *lo_it, sign * *hi_it);
-  const double w = 0.5 * gap;
-  const std::size_t nb = std::min<std::size_t>(std::size_t((hi - lo) / w) + 1, 1 << 14);
-  const double scale = double(nb) / std::max(hi - lo, 1e-12) * (1 - 1e-12);
-  std::vector<int> count(nb, 0);
-  for (double t : ts) ++count[std::min(nb - 1, std::size_t((sign * t - lo) * scale))];
+  constexpr std::size_t kMaxBins = 256;  // on the stack; wider bins only past 255 x bin
+  const double w = std::max(bin, (hi - lo) / double(kMaxBins - 1));
+  const std::size_t nb = std::min(kMaxBins, std::size_t((hi - lo) / w) + 1);
+  auto bin_of = [&](double st) { return std::min(nb - 1, std::size_t((st - lo) / w)); };
+  std::array<int, kMaxBins> count{};
+  for (double t : ts) ++count[bin_of(sign * t)];
   std::size_t best_a = 0, best_b = nb - 1;  // the run [a, b] of bins with the most points
   int best_n = -1;
   for (std::size_t a = 0; a < nb;) {
@@ -391,7 +393,7 @@ std::pair<double, double> inlier_extent(const std::vector<double>& ts, double si
   double tmin = std::numeric_limits<double>::infinity(), tmax = -tmin;
   for (double t : ts) {
     const double st = sign * t;
-    const std::size_t k = std::min(nb - 1, std::size_t((st - lo) * scale));
+    const std::size_t k = bin_of(st);
     if (k >= best_a && k <= best_b) tmin = std::min(tmin, st), tmax = std::max(tmax, st);
   }
   return {tmin, tmax};
@@ -530,7 +532,7 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
   a *= sign;
   double ss = 0;
   for (std::size_t i = 0; i < inliers.size(); ++i) ss += res[i] * res[i];
-  const auto [tmin, tmax] = inlier_extent(ts, sign, 3 * cfg.distance_threshold_m);
+  const auto [tmin, tmax] = inlier_extent(ts, sign, 1.5 * cfg.distance_threshold_m);
   out.axis = a;
   out.radius_m = best.r;
   out.inliers = int(inliers.size());
@@ -578,18 +580,22 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
   // (its radius near the cylinder's: a sphere that fits the circumference). Run only where its verdict
   // counts: after the flat-face tests, where the normals tilt (the random draws it takes come last).
   int cyl_sample = 0, sph_sample = 0;
-  auto sphere_explains_it = [&] {
+  auto sphere_explains_it = [&](double tilt) {
     for (std::size_t k : sample) {
       double res;
       cyl_sample += tester.test(best, P[k], N[k], res) || on_lid(k);
     }
     sph_sample = best_sphere_inliers(P, N, sample, cfg.distance_threshold_m, tester.cos_angle, 0.7 * best.r,
                                      1.4 * best.r, 64, rng);
-    return sph_sample > 0 && sph_sample >= cfg.sphere_ratio * cyl_sample;
+    return sph_sample > 0 && sph_sample >= cfg.sphere_ratio * cyl_sample &&
+           (tilt >= 0.5 || sph_sample >= 1.2 * cfg.sphere_ratio * cyl_sample);
   };
   // A band of a cylinder no taller than its radius is explained by a sphere as well; what tells them
   // apart is the tilt of the normals along the axis: on a sphere n.a = t / R at height t, on a cylinder 0.
-  // The rate is r x the least-squares slope of n.a over t (1 on a sphere of the cylinder's radius).
+  // The rate is r x the least-squares slope of n.a over t (1 on a sphere of the cylinder's radius). A ball
+  // whole in view tilts 0.5-1; one part-hidden (behind a can it touches) 0.2-0.5, as little as a can's
+  // label band does (up to 0.25). Where the sphere explains 1.2 x the cylinder's points (a band: at most
+  // 1.05 x), a tilt of 0.2 suffices; else it takes 0.5.
   double tilt = 0;
   {
     double st = 0, sn = 0, stt = 0, stn = 0;
@@ -628,7 +634,7 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
         "(1 on a cylinder, 0 on a plane): flat faces, not a cylinder",
         turn, cfg.min_normal_turn);
     out.reason = buf;
-  } else if (cfg.sphere_ratio > 0 && tilt >= 0.5 && sphere_explains_it()) {
+  } else if (cfg.sphere_ratio > 0 && tilt >= 0.2 && sphere_explains_it(tilt)) {
     char buf[200];
     std::snprintf(buf, sizeof buf,
                   "a sphere explains %s of the points, the cylinder %s, and the normals tilt along the axis "

@@ -24,12 +24,12 @@
 // all, to 1e-10.
 //
 // Outputs: axis (unit; mostly-vertical axes point up, others have yaw folded into (-90, 90]), radius, length
-// = inlier extent along the axis (that of the run holding most inliers, runs parted by gaps over 3 x
-// distance_threshold_m: a stray inlier beyond a gap, such as a box edge crossing the surface above a lid,
-// neither lengthens the can nor parts its lid from it), centre of that axis segment (the grasp point),
-// inliers (at distance_threshold_m), inlier_ratio (lateral inliers plus lid points: inside the radius at
-// either end, normals along the axis; over all points), arc_deg, rms. Shape tests come before the radius
-// window, so a box or a ball is refused for what it is:
+// = inlier extent along the axis (that of the run holding most inliers, runs parted by gaps: always over
+// 4.5 x distance_threshold_m, never under 3 x; a stray inlier beyond a gap, such as a box edge crossing the
+// surface above a lid, neither lengthens the can nor parts its lid from it), centre of that axis segment (the
+// grasp point), inliers (at distance_threshold_m), inlier_ratio (lateral inliers plus lid points: inside the
+// radius at either end, normals along the axis; over all points), arc_deg, rms. Shape tests come before the
+// radius window, so a box or a ball is refused for what it is:
 //   - flat faces: the inlier normals cover less than min_arc_deg around the axis (10-degree bins holding
 //     >= 2% of the inliers: a box gives one per face, the visible half of a cylinder about 14), or the
 //     normals turn around the axis less than min_normal_turn x as fast as the points do (the median over
@@ -40,7 +40,9 @@
 //     cylinder a sphere holds only a band around one circle; on a ball the cylinder holds only that band)
 //     and the inlier normals tilt along the axis at least half as fast as on a sphere of the cylinder's
 //     radius (r x the slope of n.a over the axial position: 1 on a ball, 0 on a cylinder; a short band of
-//     a can, e.g. the red half of a label, is as well explained by a sphere but its normals do not tilt);
+//     a can, e.g. the red half of a label, is as well explained by a sphere but its normals do not tilt),
+//     or a fifth as fast where the sphere explains 1.2 x sphere_ratio x as many (a ball part-hidden by a
+//     can tilts 0.2-0.5; a can's label band at most 0.25, explained at most 1.05 x by a sphere);
 //   - bowl: the radius changes along the axis by more than max_taper_m: the range, between the outer
 //     slices used, of a quadratic r(t) through the median radial residual of 10 slices along the axis
 //     (outer-wall inliers only, ends trimmed as for the refinement). A can's or a jar's wall is straight:
