@@ -8,7 +8,7 @@ namespace gf {
 class CylinderRansacNode final : public Stage {
  public:
   enum In { kPoints };
-  enum Out { kCylinder };
+  enum Out { kCylinder, kSecond };
 
   static Contract contract() {
     Contract c{
@@ -20,6 +20,9 @@ class CylinderRansacNode final : public Stage {
         "enter the radius. Refused with a reason: flat faces (a box), a sphere, too few inliers, radius."};
     c.input("points", "points", "cloud with normals (masked_cloud), world frame");
     c.output("cylinder", "cylinder", "the fit, or valid = false with a reason");
+    c.output("second", "cylinder",
+             "with max_cylinders 2: a second cylinder in what the first fit leaves (two cans side by side), "
+             "or valid = false with the reason");
     c.param_int("max_iterations", 500, 1, 1'000'000, "",
                 "RANSAC hypotheses at most (stops earlier at confidence)");
     c.param_double("distance_threshold_m", 0.008, 0.0001, 1, "m", "inlier: radial distance to the surface");
@@ -50,6 +53,10 @@ class CylinderRansacNode final : public Stage {
         "normals do not turn across them: a box touching the cylinder) and fit the rest (0 = never)");
     c.param_double("face_normal_angle_deg", 15, 1, 45, "deg",
                    "a face's points: normals within this of its plane's");
+    c.param_int("max_cylinders", 1, 1, 2, "",
+                "2: after a fit that holds, fit what it leaves too (output `second`)");
+    c.param_double("min_second_share", 0.2, 0, 1, "",
+                   "a second fit needs this share of the points left by the first");
     return c;
   }
 
@@ -71,14 +78,26 @@ class CylinderRansacNode final : public Stage {
     cfg_.max_taper_m = p.get_double("max_taper_m");
     cfg_.max_faces = int(p.get_int("max_faces"));
     cfg_.face_normal_angle_deg = p.get_double("face_normal_angle_deg");
+    max_cylinders_ = int(p.get_int("max_cylinders"));
+    min_second_share_ = p.get_double("min_second_share");
   }
 
   void process(Context& ctx) override {
-    ctx.output(kCylinder, geometry::fit_cylinder(ctx.input<Points>(kPoints), cfg_));
+    const auto& points = ctx.input<Points>(kPoints);
+    Cylinder first = geometry::fit_cylinder(points, cfg_);
+    Cylinder second;
+    if (max_cylinders_ > 1)
+      second = geometry::fit_second_cylinder(points, first, cfg_, min_second_share_);
+    else
+      second.reason = "no second cylinder: max_cylinders 1";
+    ctx.output(kCylinder, std::move(first));
+    ctx.output(kSecond, std::move(second));
   }
 
  private:
   geometry::CylinderConfig cfg_;
+  int max_cylinders_ = 1;
+  double min_second_share_ = 0.2;
 };
 
 void register_cylinder_ransac(Registry& r) {

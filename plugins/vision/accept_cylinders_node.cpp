@@ -9,7 +9,7 @@ namespace {
 
 class AcceptCylindersNode final : public Stage {
  public:
-  enum In { kBlobs, kCylinders, kVerdicts };
+  enum In { kBlobs, kCylinders, kVerdicts, kSeconds };
   enum Out { kCylindersOut, kRejected };
   static Contract contract() {
     Contract c{"accept_cylinders",
@@ -18,6 +18,10 @@ class AcceptCylindersNode final : public Stage {
     c.input("blobs", "blobs", "the candidates (blob_detect)");
     c.input("cylinders", "list<cylinder>", "one fit per blob (a map over the blobs)");
     c.input("verdicts", "list<verdict>", "one verdict per blob (e.g. verify: cut by the border)", true);
+    c.input("second", "list<cylinder>",
+            "one second fit per blob (cylinder_ransac's `second`: two cans in one region), accepted when "
+            "valid and not a duplicate; refused ones are not reported",
+            true);
     c.output("cylinders", "list<cylinder>", "the accepted fits, in candidate order");
     c.output("rejected", "rejections", "the refused candidates with their reasons");
     c.param_double("same_axis_deg", 6, 0, 90, "deg", "duplicates: axes within this");
@@ -41,9 +45,14 @@ class AcceptCylindersNode final : public Stage {
         verdicts[i] =
             l.ok(i) ? CandidateVerdict{&l.get<Verdict>(i), ""} : CandidateVerdict{nullptr, l.errors[i]};
     }
-    const Acceptance a = accept_cylinders(ctx.input<Blobs>(kBlobs), candidate_fits(cyl), verdicts, cfg_);
+    const PacketList* second = ctx.has(kSeconds) ? &ctx.input<PacketList>(kSeconds) : nullptr;
+    const Acceptance a = accept_cylinders(ctx.input<Blobs>(kBlobs), candidate_fits(cyl), verdicts, cfg_,
+                                          second ? candidate_fits(*second) : std::vector<CandidateFit>{});
     PacketList out{"cylinder", {}, {}};
-    for (int i : a.accepted) out.push(cyl.items[std::size_t(i)]);  // the fit's packet, shared
+    for (int i : a.accepted) {  // the fit's packet, shared
+      const std::size_t k = std::size_t(i);
+      out.push(k < cyl.size() ? cyl.items[k] : second->items[k - cyl.size()]);
+    }
     ctx.output(kCylindersOut, std::move(out));
     ctx.output(kRejected, a.rejected);
   }

@@ -515,9 +515,10 @@ TEST(FindCylinders, CansTouchingRedBoxes) {
 // Two red objects touching (1 mm apart) side by side, 30 scenes from random viewpoints per seed: two cans
 // standing, two cans lying (parallel), a standing can and a red ball, a lying can and a ball. Each can in
 // full view must be found and the ball never reported. Measured (three seeds, 90 scenes each):
-//   - cans standing side by side: 56/108 found, 0 false; lying: 111/179 found, 1 false. Open: two cans
-//     that make one red region give one fit (cylinder_ransac fits one cylinder per region), and often
-//     none when neither holds half of the points;
+//   - cans standing side by side: 78/108 found, 0 false; lying: 148/179 found, 2 false. Two cans that
+//     make one red region gave one fit before cylinder_ransac fitted what the first leaves
+//     (max_cylinders 2): 56 and 111 found, 1 false. Open: the rest, mostly regions where neither can
+//     holds half of the points;
 //   - a can and a ball: 145/147 found. The ball, part-hidden by the can, was reported as a cylinder in 16
 //     of 180 scenes while the sphere test needed the normals to tilt at least half as fast as on a sphere
 //     (a part-hidden ball's tilt measures 0.2-0.5); with a sphere that explains 1.2 x the cylinder's points
@@ -582,7 +583,7 @@ TEST(FindCylinders, CansTouchingCansAndBalls) {
   struct Bound {
     int found, false_pos;  // today's figures: neither may get worse
   };
-  const Bound bounds[] = {{56, 0}, {111, 1}, {55, 2}, {90, 5}};
+  const Bound bounds[] = {{78, 0}, {148, 2}, {55, 2}, {90, 5}};
   const char* env = std::getenv("GF_PAIR_SEED");
   for (int k = 0; k < 4; ++k) {
     SCOPED_TRACE(names[k]);

@@ -228,6 +228,45 @@ TEST(CylinderFit, StrayInliersBeyondAGapDoNotLengthenTheCan) {
               whole.length_m, c.inlier_ratio, whole.inlier_ratio);
 }
 
+// Two cans side by side in one region: the first fit takes one, fit_second_cylinder the other; a lone
+// can leaves too little for a second.
+TEST(CylinderFit, SecondCylinderOfARegion) {
+  const Camera cam;
+  synth::Scene s;
+  s.cylinders.push_back({{0, 0, 0.06}, {0, 0, 1}, 0.035, 0.12});
+  s.cylinders.push_back({{0, 0.066, 0.05}, {0, 0, 1}, 0.03, 0.10});  // 1 mm apart
+  const auto T = synth::look_at({0.5, 0.1, 0.5}, {0, 0.03, 0.05}, Eigen::Vector3d::UnitZ());
+  const synth::Render r = synth::render(s, cam, T);
+  const cv::Mat both = r.mask(10) | r.mask(11);
+  const Points cloud = masked_cloud(r.depth, cam, both, T);
+  CylinderConfig cc;
+  cc.radius_range_m = {0.015, 0.08};
+  cc.min_inlier_ratio = 0.3;  // each can is about half of the region
+  const Cylinder first = fit_cylinder(cloud, cc);
+  ASSERT_TRUE(first.valid) << first.reason;
+  const Cylinder second = fit_second_cylinder(cloud, first, cc);
+  ASSERT_TRUE(second.valid) << second.reason;
+  std::printf("two cans: first r %.4f at (%.3f %.3f), second r %.4f at (%.3f %.3f)\n", first.radius_m,
+              first.center.x(), first.center.y(), second.radius_m, second.center.x(), second.center.y());
+  const bool first_is_big = std::abs(first.center.y()) < 0.033;
+  const Cylinder& big = first_is_big ? first : second;
+  const Cylinder& small = first_is_big ? second : first;
+  EXPECT_NEAR(big.radius_m, 0.035, 0.001);
+  EXPECT_NEAR(small.radius_m, 0.03, 0.001);
+  EXPECT_NEAR(small.center.y(), 0.066, 0.003);
+  EXPECT_LE(synth::axis_angle_deg(small.axis, Eigen::Vector3d::UnitZ()), 1.0);
+  // A lone can: its fit leaves rims and noise, not a fifth of the region.
+  const Points lone = masked_cloud(r.depth, cam, r.mask(10), T);
+  const Cylinder one = fit_cylinder(lone, cc);
+  ASSERT_TRUE(one.valid) << one.reason;
+  const Cylinder none = fit_second_cylinder(lone, one, cc);
+  EXPECT_FALSE(none.valid);
+  EXPECT_EQ(none.reason.rfind("no second cylinder: ", 0), 0u) << none.reason;
+  Cylinder refused = one;
+  refused.valid = false;
+  EXPECT_EQ(fit_second_cylinder(lone, refused, cc).reason, "no second cylinder: the first fit is refused");
+}
+
 // A red box is not a cylinder: refused with a reason.
 TEST(CylinderFit, BoxIsRefused) {
   const Camera cam;

@@ -168,3 +168,29 @@ TEST(AcceptCylinders, KeepsValidRefusesOthersAndDuplicates) {
   EXPECT_EQ(z.rejected.items[1].reason, cut.reason + "; " + c.reason);
   EXPECT_THROW(accept_cylinders(four, {{&a, ""}}, {}), std::invalid_argument);
 }
+
+// Second fits (two cans in one region): a valid one is accepted after the first fits as candidate n + i,
+// under its blob's verdict; a duplicate of an accepted fit and a refused one are dropped without a
+// rejection of their own.
+TEST(AcceptCylinders, SecondFitsOfARegion) {
+  Cylinder a = fit(0.033, 0.9, 160), other = fit(0.03, 0.8, 150), dup = fit(0.033, 0.9, 160);
+  Cylinder refused = fit(0.03, 0.2, 20, false), c = fit(0.04, 0.9, 160);
+  a.center = {0, 0, 0.1};
+  a.inliers = 500;
+  other.center = {0.07, 0, 0.1};  // beside it
+  dup.center = {0.002, 0, 0.1};
+  dup.inliers = 100;
+  c.center = {0.4, 0, 0.1};
+  const Blobs b = three();
+  const std::vector<CandidateFit> fits{{&a, ""}, {&c, ""}, {nullptr, "masked_cloud threw"}};
+  const Acceptance x = accept_cylinders(b, fits, {}, {}, {{&other, ""}, {&dup, ""}, {&refused, ""}});
+  EXPECT_EQ(x.accepted, (std::vector<int>{0, 1, 3}));  // a, c, then blob 0's second
+  ASSERT_EQ(x.rejected.items.size(), 1u);              // only blob 2's own fit
+  EXPECT_EQ(x.rejected.items[0].reason, "no fit: masked_cloud threw");
+  Verdict cut{false, "blob touches the top border (margin 2 px)"}, ok{true, ""};
+  const Acceptance y = accept_cylinders(b, fits, {{&cut, ""}, {&ok, ""}, {&ok, ""}}, {},
+                                        {{&other, ""}, {&dup, ""}, {&refused, ""}});
+  // Blob 0's verdict refuses its second fit too; blob 1's second (dup) no longer duplicates an accepted fit.
+  EXPECT_EQ(y.accepted, (std::vector<int>{1, 4}));
+  EXPECT_THROW(accept_cylinders(b, fits, {}, {}, {{&other, ""}}), std::invalid_argument);
+}

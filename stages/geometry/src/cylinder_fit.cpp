@@ -795,4 +795,44 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
   return again;
 }
 
+Cylinder fit_second_cylinder(const Points& cloud, const Cylinder& first, const CylinderConfig& cfg,
+                             double min_share) {
+  Cylinder out;
+  out.candidates = int(cloud.xyz.size());
+  if (!first.valid) {
+    out.reason = "no second cylinder: the first fit is refused";
+    return out;
+  }
+  const double thr = cfg.distance_threshold_m, r_out = first.radius_m + 1.5 * thr;
+  const double half = 0.5 * first.length_m + 2 * thr;
+  Points rest;
+  for (std::size_t k = 0; k < cloud.xyz.size(); ++k) {
+    const Eigen::Vector3d q = cloud.xyz[k] - first.center;
+    const double t = q.dot(first.axis);
+    if (std::abs(t) <= half && (q - t * first.axis).norm() <= r_out) continue;
+    rest.xyz.push_back(cloud.xyz[k]);
+    if (k < cloud.normals.size()) rest.normals.push_back(cloud.normals[k]);
+  }
+  const std::size_t need =
+      std::max(std::size_t(std::max(cfg.min_points, 2)), std::size_t(min_share * double(cloud.xyz.size())));
+  if (rest.xyz.size() < need) {
+    out.reason = "no second cylinder: the first leaves " + std::to_string(rest.xyz.size()) + " of " +
+                 std::to_string(cloud.xyz.size()) + " points (< " + std::to_string(need) + ")";
+    return out;
+  }
+  Cylinder second = fit_cylinder(rest, cfg);
+  if (!second.valid) {
+    second.reason = "no second cylinder: " + second.reason;
+    return second;
+  }
+  const double axis_deg = std::acos(std::min(1.0, std::abs(second.axis.dot(first.axis)))) * 180 / kPi;
+  const Eigen::Vector3d d = second.center - first.center;
+  const double line = (d - d.dot(first.axis) * first.axis).norm();
+  if (axis_deg <= 6 && line <= 0.015) {
+    second.valid = false;
+    second.reason = "no second cylinder: the fit to what the first leaves is the first again";
+  }
+  return second;
+}
+
 }  // namespace gf::geometry

@@ -169,43 +169,51 @@ bool same_cylinder(const Cylinder& a, const Cylinder& b, const AcceptConfig& cfg
 }  // namespace
 
 Acceptance accept_cylinders(const Blobs& blobs, const std::vector<CandidateFit>& fits,
-                            const std::vector<CandidateVerdict>& verdicts, const AcceptConfig& cfg) {
+                            const std::vector<CandidateVerdict>& verdicts, const AcceptConfig& cfg,
+                            const std::vector<CandidateFit>& seconds) {
   const std::size_t n = blobs.items.size();
-  if (fits.size() != n || (!verdicts.empty() && verdicts.size() != n))
-    throw std::invalid_argument("accept_cylinders: " + std::to_string(fits.size()) + " fits and " +
-                                std::to_string(verdicts.size()) + " verdicts for " + std::to_string(n) +
+  if (fits.size() != n || (!verdicts.empty() && verdicts.size() != n) ||
+      (!seconds.empty() && seconds.size() != n))
+    throw std::invalid_argument("accept_cylinders: " + std::to_string(fits.size()) + " fits, " +
+                                std::to_string(verdicts.size()) + " verdicts and " +
+                                std::to_string(seconds.size()) + " second fits for " + std::to_string(n) +
                                 " blobs (one per blob expected)");
   Acceptance out;
-  std::vector<std::string> why(n);
-  for (std::size_t i = 0; i < n; ++i) {
+  // Candidates 0..n-1 are the blobs' fits, n..2n-1 their second fits (when given).
+  const std::size_t m = seconds.empty() ? n : 2 * n;
+  std::vector<std::string> why(m);
+  auto fit_of = [&](std::size_t i) -> const CandidateFit& { return i < n ? fits[i] : seconds[i - n]; };
+  for (std::size_t i = 0; i < m; ++i) {
+    const std::size_t b = i % n;
     std::string verdict;  // why the verdict is not ok, "" when it is (or there is none)
-    if (!verdicts.empty() && !verdicts[i].verdict)
-      verdict = "no verdict: " + verdicts[i].error;
-    else if (!verdicts.empty() && !verdicts[i].verdict->ok)
-      verdict = verdicts[i].verdict->reason;
+    if (!verdicts.empty() && !verdicts[b].verdict)
+      verdict = "no verdict: " + verdicts[b].error;
+    else if (!verdicts.empty() && !verdicts[b].verdict->ok)
+      verdict = verdicts[b].verdict->reason;
     std::string fit;
-    if (!fits[i].fit)
-      fit = "no fit: " + fits[i].error;
-    else if (!fits[i].fit->valid)
-      fit = fits[i].fit->reason;
+    if (!fit_of(i).fit)
+      fit = "no fit: " + fit_of(i).error;
+    else if (!fit_of(i).fit->valid)
+      fit = fit_of(i).fit->reason;
     if (!verdict.empty() && (cfg.refuse_on_verdict || !fit.empty()))
       why[i] = fit.empty() ? verdict : verdict + "; " + fit;
     else
       why[i] = fit;
   }
   // Duplicates: the candidate with more inliers stays.
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = 0; j < n && why[i].empty(); ++j) {
+  for (std::size_t i = 0; i < m; ++i)
+    for (std::size_t j = 0; j < m && why[i].empty(); ++j) {
       if (j == i || !why[j].empty()) continue;
-      const Cylinder &a = *fits[i].fit, &b = *fits[j].fit;
+      const Cylinder &a = *fit_of(i).fit, &b = *fit_of(j).fit;
       if (same_cylinder(a, b, cfg) && (b.inliers > a.inliers || (b.inliers == a.inliers && j < i)))
-        why[i] = "the same cylinder as candidate " + std::to_string(j) + " (which has more inliers)";
+        why[i] = "the same cylinder as candidate " + std::to_string(j % n) + " (which has more inliers)";
     }
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < m; ++i) {
     if (why[i].empty()) {
       out.accepted.push_back(int(i));
       continue;
     }
+    if (i >= n) continue;  // a second fit is not a candidate of its own
     Rejection r;
     r.index = int(i);
     r.center_px = blobs.items[i].center;

@@ -85,7 +85,7 @@ struct AcceptConfig {
   bool refuse_on_verdict = true;
 };
 struct Acceptance {
-  std::vector<int> accepted;  // candidate indices, in candidate order
+  std::vector<int> accepted;  // candidate indices, in candidate order (n + i: blob i's second fit)
   Rejections rejected;
 };
 // `fits` holds one entry per blob, `verdicts` none or one per blob (else std::invalid_argument); a null
@@ -94,7 +94,11 @@ struct CandidateVerdict {
   const Verdict* verdict = nullptr;
   std::string error;
 };
+// `seconds`: none or one per blob, each blob's second fit (two cans in one region, cylinder_ransac's
+// `second`). A valid one is accepted after the first fits, under its blob's verdict and the same duplicate
+// rule, as candidate n + i; a refused or duplicate one is not a candidate of its own and is not reported.
 Acceptance accept_cylinders(const Blobs& blobs, const std::vector<CandidateFit>& fits,
-                            const std::vector<CandidateVerdict>& verdicts, const AcceptConfig& cfg = {});
+                            const std::vector<CandidateVerdict>& verdicts, const AcceptConfig& cfg = {},
+                            const std::vector<CandidateFit>& seconds = {});
 
 }  // namespace gf::vision
