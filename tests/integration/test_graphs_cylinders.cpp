@@ -440,6 +440,33 @@ static void write_overlay(const gf::sim::Frame& f, const gf::Camera& cam, const 
   cv::imwrite((dir / (name + ".png")).string(), bgr);
 }
 
+// A red can for the touching scenes.
+static gf::sim::Object red_can(const char* id, double radius, double length, bool standing) {
+  gf::sim::Object can;
+  can.id = id;
+  can.shape = gf::sim::Shape::Cylinder;
+  can.color = {190, 22, 22};
+  can.radius = radius;
+  can.length = length;
+  can.standing = standing;
+  return can;
+}
+
+// One simulated scene through find_cylinders from a random viewpoint, scored into `t`; with `print`, its
+// overlay (build/accuracy/touch/<name>.png) and every refusal.
+static void run_scene(gf::Graph& g, const gf::sim::World& w, unsigned sim_seed, std::mt19937& rng,
+                      const std::string& name, bool print, Tally& t) {
+  gf::sim::Simulator sim(w, sim_seed);
+  const gf::sim::Frame f = sim.render(gf::testing::random_clutter_view(rng), 1'000'000'000);
+  const gf::Frame out = g.run(gf::testing::graph_inputs(f, sim.camera()), f.rgb_ts_ns);
+  score(out.output("cylinders").get<gf::PacketList>(), truths(w, f, Eigen::Isometry3d::Identity(), nullptr),
+        t, name);
+  if (!print) return;
+  write_overlay(f, sim.camera(), out, name);
+  for (const auto& r : out.output("rejected").get<gf::Rejections>().items)
+    std::printf("   %s: %s\n", name.c_str(), r.reason.c_str());
+}
+
 // A red can touching a red box (1 mm apart: one red region, no depth jump between them where they meet),
 // standing (60 %) or lying along the box's face, 30 scenes from random viewpoints with Kinect noise.
 static Tally cans_touching_red_boxes(unsigned seed, bool print) {
@@ -458,29 +485,18 @@ static Tally cans_touching_red_boxes(unsigned seed, bool print) {
     box.size = {side(rng), side(rng), side(rng) * 1.5};
     box.yaw_deg = yaw(rng);
     box.position = {0, 0, box.size.z() / 2};
-    gf::sim::Object can;
-    can.id = "can";
-    can.shape = gf::sim::Shape::Cylinder;
-    can.color = {190, 22, 22};
-    can.radius = rad(rng);
-    can.length = len(rng);
-    can.standing = coin(rng) < 0.6;
+    const double radius = rad(rng), length = len(rng);
+    gf::sim::Object can = red_can("can", radius, length, coin(rng) < 0.6);
     const double y = box.yaw_deg * 3.14159265358979 / 180;
     const Eigen::Vector3d ax(std::cos(y), std::sin(y), 0);
     const Eigen::Vector3d c = (box.size.x() / 2 + can.radius + 0.001) * ax;  // against the +x face
     can.yaw_deg = box.yaw_deg + 90;                                          // lying: along that face
     can.position = {c.x(), c.y(), can.standing ? can.length / 2 : can.radius};
     w.objects = {box, can};
-    gf::sim::Simulator sim(w, 70 + unsigned(i));
-    const gf::sim::Frame f = sim.render(gf::testing::random_clutter_view(rng), 1'000'000'000);
-    const gf::Frame out = g.run(gf::testing::graph_inputs(f, sim.camera()), f.rgb_ts_ns);
-    score(out.output("cylinders").get<gf::PacketList>(), truths(w, f, Eigen::Isometry3d::Identity(), nullptr),
-          t, "touch " + std::to_string(i));
-    if (print) {
-      write_overlay(f, sim.camera(), out, "seed" + std::to_string(seed) + "_" + std::to_string(i));
-      for (const auto& r : out.output("rejected").get<gf::Rejections>().items)
-        std::printf("   touch %d (%s): %s\n", i, can.standing ? "standing" : "lying", r.reason.c_str());
-    }
+    run_scene(g, w, 70 + unsigned(i), rng,
+              "touch_seed" + std::to_string(seed) + "_" + std::to_string(i) +
+                  (can.standing ? "_standing" : "_lying"),
+              print, t);
   }
   return t;
 }
@@ -539,13 +555,8 @@ static Tally touching_pairs(unsigned seed, Pair kind, bool print) {
     w.camera.depth_jitter_ms = 0;
     const double y = yaw(rng);
     const Eigen::Vector3d side(std::cos(y * 3.14159265358979 / 180), std::sin(y * 3.14159265358979 / 180), 0);
-    gf::sim::Object a;
-    a.id = "a";
-    a.shape = gf::sim::Shape::Cylinder;
-    a.color = {190, 22, 22};
-    a.radius = rad(rng);
-    a.length = len(rng);
-    a.standing = standing;
+    const double radius = rad(rng), length = len(rng);
+    gf::sim::Object a = red_can("a", radius, length, standing);
     a.yaw_deg = y + 90;  // lying: across `side`, so that two lying cans lie parallel
     a.position = {0, 0, standing ? a.length / 2 : a.radius};
     gf::sim::Object b = a;
@@ -561,18 +572,9 @@ static Tally touching_pairs(unsigned seed, Pair kind, bool print) {
     const Eigen::Vector3d c = (a.radius + b.radius + 0.001) * side;
     b.position = {c.x(), c.y(), ball ? b.radius : (standing ? b.length / 2 : b.radius)};
     w.objects = {a, b};
-    gf::sim::Simulator sim(w, 170 + unsigned(i));
-    const gf::sim::Frame f = sim.render(gf::testing::random_clutter_view(rng), 1'000'000'000);
-    const gf::Frame out = g.run(gf::testing::graph_inputs(f, sim.camera()), f.rgb_ts_ns);
-    score(out.output("cylinders").get<gf::PacketList>(), truths(w, f, Eigen::Isometry3d::Identity(), nullptr),
-          t, "pair " + std::to_string(i));
-    if (print) {
-      write_overlay(
-          f, sim.camera(), out,
-          "pair" + std::to_string(int(kind)) + "_seed" + std::to_string(seed) + "_" + std::to_string(i));
-      for (const auto& r : out.output("rejected").get<gf::Rejections>().items)
-        std::printf("   pair %d: %s\n", i, r.reason.c_str());
-    }
+    run_scene(g, w, 170 + unsigned(i), rng,
+              "pair" + std::to_string(int(kind)) + "_seed" + std::to_string(seed) + "_" + std::to_string(i),
+              print, t);
   }
   return t;
 }

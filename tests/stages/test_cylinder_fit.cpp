@@ -180,15 +180,20 @@ TEST(CylinderFit, LyingWithSimulatorKinectNoise) {
   EXPECT_LE(yaw_max, 0.3);
 }
 
-// A standing cylinder seen obliquely: the free fit finds a vertical axis and the right radius.
-TEST(CylinderFit, StandingFreeAxis) {
+// The cloud of one cylinder on the floor seen from `eye` (looking at its centre), without noise.
+static Points lone_cylinder_cloud(const synth::Cyl& cyl, const Eigen::Vector3d& eye) {
   const Camera cam;
   synth::Scene s;
-  const synth::Cyl cyl{{0, 0, 0.10}, {0, 0, 1}, 0.04, 0.20};
   s.cylinders.push_back(cyl);
-  const auto T = synth::look_at({0.5, 0.2, 0.6}, cyl.center, Eigen::Vector3d::UnitZ());
+  const auto T = synth::look_at(eye, cyl.center, Eigen::Vector3d::UnitZ());
   const synth::Render r = synth::render(s, cam, T);
-  const Cylinder c = fit_cylinder(masked_cloud(r.depth, cam, r.mask(10), T));
+  return masked_cloud(r.depth, cam, r.mask(10), T);
+}
+
+// A standing cylinder seen obliquely: the free fit finds a vertical axis and the right radius.
+TEST(CylinderFit, StandingFreeAxis) {
+  const synth::Cyl cyl{{0, 0, 0.10}, {0, 0, 1}, 0.04, 0.20};
+  const Cylinder c = fit_cylinder(lone_cylinder_cloud(cyl, {0.5, 0.2, 0.6}));
   ASSERT_TRUE(c.valid) << c.reason;
   EXPECT_LE(synth::axis_angle_deg(c.axis, Eigen::Vector3d::UnitZ()), 0.1);
   EXPECT_GT(c.axis.z(), 0);  // mostly vertical axes point up
@@ -203,13 +208,7 @@ TEST(CylinderFit, StandingFreeAxis) {
 // from the lid's points (which count in the share). Without the gap test: length 0.26 m (0.12 without the
 // strays) and share 0.65 (0.98), the lid lost.
 TEST(CylinderFit, StrayInliersBeyondAGapDoNotLengthenTheCan) {
-  const Camera cam;
-  synth::Scene s;
-  const synth::Cyl cyl{{0, 0, 0.06}, {0, 0, 1}, 0.035, 0.12};
-  s.cylinders.push_back(cyl);
-  const auto T = synth::look_at({0.45, 0.15, 0.55}, cyl.center, Eigen::Vector3d::UnitZ());
-  const synth::Render r = synth::render(s, cam, T);
-  Points cloud = masked_cloud(r.depth, cam, r.mask(10), T);
+  Points cloud = lone_cylinder_cloud({{0, 0, 0.06}, {0, 0, 1}, 0.035, 0.12}, {0.45, 0.15, 0.55});
   ASSERT_GT(cloud.xyz.size(), 300u);
   const Cylinder whole = fit_cylinder(cloud);
   ASSERT_TRUE(whole.valid) << whole.reason;
