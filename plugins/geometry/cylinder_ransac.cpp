@@ -84,14 +84,16 @@ class CylinderRansacNode final : public Stage {
 
   void process(Context& ctx) override {
     const auto& points = ctx.input<Points>(kPoints);
-    Cylinder first = geometry::fit_cylinder(points, cfg_);
-    Cylinder second;
-    if (max_cylinders_ > 1)
-      second = geometry::fit_second_cylinder(points, first, cfg_, min_second_share_);
-    else
-      second.reason = "no second cylinder: max_cylinders 1";
-    ctx.output(kCylinder, std::move(first));
-    ctx.output(kSecond, std::move(second));
+    if (max_cylinders_ > 1) {
+      auto [first, second] = geometry::fit_cylinders_in_region(points, cfg_, min_second_share_);
+      ctx.output(kCylinder, std::move(first));
+      ctx.output(kSecond, std::move(second));
+      return;
+    }
+    Cylinder none;
+    none.reason = "no second cylinder: max_cylinders 1";
+    ctx.output(kCylinder, geometry::fit_cylinder(points, cfg_));
+    ctx.output(kSecond, std::move(none));
   }
 
  private:

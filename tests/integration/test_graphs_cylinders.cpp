@@ -505,7 +505,9 @@ static Tally cans_touching_red_boxes(unsigned seed, bool print) {
 // 65 found, 3 false (wrong fits of touching cans, at 23.8, 73.1 and 25.3 mm). With max_faces 3: 129 found,
 // 4 false (those three and a 43.7 mm fit to what one face left of a box). With the inlier extent parted at
 // gaps and the first fit refined again on what the faces leave: 132 found, the same 4 false (15 seeds
-// nobody scored while building, 100-1500: 211 -> 215 of 290 found, 6 false before and after). Most cans
+// nobody scored while building, 100-1500: 211 -> 215 of 290 found, 6 false before and after; with a
+// second fit per region, 216 found, 7 false: a box's top and front beside a can fitted as a second
+// cylinder of 47 mm, its arc at min_arc_deg, its share mostly the top counted as a lid). Most cans
 // still missed are hidden behind their box but for a strip (the visible arc under min_arc_deg). Open:
 // nothing else may be reported as a cylinder; the bounds hold today's figures so that neither gets worse.
 // GF_TOUCH_SEED=n runs one other seed's 30 scenes, prints every refusal and writes each scene's overlay
@@ -531,10 +533,10 @@ TEST(FindCylinders, CansTouchingRedBoxes) {
 // Two red objects touching (1 mm apart) side by side, 30 scenes from random viewpoints per seed: two cans
 // standing, two cans lying (parallel), a standing can and a red ball, a lying can and a ball. Each can in
 // full view must be found and the ball never reported. Measured (three seeds, 90 scenes each):
-//   - cans standing side by side: 78/108 found, 0 false; lying: 148/179 found, 2 false. Two cans that
+//   - cans standing side by side: 86/108 found, 0 false; lying: 170/179 found, 2 false. Two cans that
 //     make one red region gave one fit before cylinder_ransac fitted what the first leaves
-//     (max_cylinders 2): 56 and 111 found, 1 false. Open: the rest, mostly regions where neither can
-//     holds half of the points;
+//     (max_cylinders 2): 56 and 111 found, 1 false; 78 and 148 with the second fit only after a first that
+//     holds (not also after one refused for its share alone, which the pair explains). Open: the rest;
 //   - a can and a ball: 145/147 found. The ball, part-hidden by the can, was reported as a cylinder in 16
 //     of 180 scenes while the sphere test needed the normals to tilt at least half as fast as on a sphere
 //     (a part-hidden ball's tilt measures 0.2-0.5); with a sphere that explains 1.2 x the cylinder's points
@@ -585,7 +587,7 @@ TEST(FindCylinders, CansTouchingCansAndBalls) {
   struct Bound {
     int found, false_pos;  // today's figures: neither may get worse
   };
-  const Bound bounds[] = {{78, 0}, {148, 2}, {55, 2}, {90, 5}};
+  const Bound bounds[] = {{86, 0}, {170, 2}, {55, 2}, {90, 5}};
   const char* env = std::getenv("GF_PAIR_SEED");
   for (int k = 0; k < 4; ++k) {
     SCOPED_TRACE(names[k]);

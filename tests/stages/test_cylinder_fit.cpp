@@ -254,6 +254,20 @@ TEST(CylinderFit, SecondCylinderOfARegion) {
   EXPECT_NEAR(small.radius_m, 0.03, 0.001);
   EXPECT_NEAR(small.center.y(), 0.066, 0.003);
   EXPECT_LE(synth::axis_angle_deg(small.axis, Eigen::Vector3d::UnitZ()), 1.0);
+  // At min_inlier_ratio 0.7 neither can holds enough of the region alone (the larger 0.56); the pair
+  // does.
+  CylinderConfig strict = cc;
+  strict.min_inlier_ratio = 0.7;
+  const Cylinder alone = fit_cylinder(cloud, strict);
+  const auto [p, q] = fit_cylinders_in_region(cloud, strict);
+  std::printf("two cans at share 0.7: first share %.2f, alone %s; pair r %.4f (%s) and r %.4f (%s)\n",
+              first.inlier_ratio, alone.valid ? "valid" : alone.reason.c_str(), p.radius_m,
+              p.valid ? "valid" : p.reason.c_str(), q.radius_m, q.valid ? "valid" : q.reason.c_str());
+  EXPECT_FALSE(alone.valid);
+  EXPECT_EQ(alone.reason.rfind("inlier share ", 0), 0u) << alone.reason;
+  ASSERT_TRUE(p.valid && q.valid);
+  EXPECT_NEAR(std::min(p.radius_m, q.radius_m), 0.03, 0.001);
+  EXPECT_NEAR(std::max(p.radius_m, q.radius_m), 0.035, 0.001);
   // A lone can: its fit leaves rims and noise, not a fifth of the region.
   const Points lone = masked_cloud(r.depth, cam, r.mask(10), T);
   const Cylinder one = fit_cylinder(lone, cc);

@@ -835,4 +835,31 @@ Cylinder fit_second_cylinder(const Points& cloud, const Cylinder& first, const C
   return second;
 }
 
+std::pair<Cylinder, Cylinder> fit_cylinders_in_region(const Points& cloud, const CylinderConfig& cfg,
+                                                      double min_second_share) {
+  Cylinder first = fit_cylinder(cloud, cfg);
+  if (first.valid) return {first, fit_second_cylinder(cloud, first, cfg, min_second_share)};
+  Cylinder none;
+  none.candidates = int(cloud.xyz.size());
+  none.reason = "no second cylinder: the first fit is refused";
+  // Refused for its share alone (it passed the shape tests): two cans side by side may each hold less
+  // than min_inlier_ratio of their region. What the first leaves is fitted; if that holds, and what this
+  // second fit leaves holds too (the first, fitted again on its own points), and the two together explain
+  // min_inlier_ratio of the region, both are cylinders.
+  if (first.reason.rfind("inlier share ", 0) != 0) return {first, none};
+  Cylinder model = first;
+  model.valid = true;
+  Cylinder second = fit_second_cylinder(cloud, model, cfg, min_second_share);
+  if (!second.valid) return {first, none};
+  // Each must be what the other leaves: fitted on the points the second leaves, the first must hold (a
+  // box's corner that passed the shape tests beside a can does not: fitted alone it is flat faces).
+  Cylinder back = fit_second_cylinder(cloud, second, cfg, min_second_share);
+  if (!back.valid) return {first, none};
+  const double n = double(std::max<std::size_t>(cloud.xyz.size(), 1));
+  const double joint =
+      (back.inlier_ratio * double(back.candidates) + second.inlier_ratio * double(second.candidates)) / n;
+  if (joint < cfg.min_inlier_ratio) return {first, none};
+  return {back, second};
+}
+
 }  // namespace gf::geometry

@@ -111,6 +111,15 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg = {});
 Cylinder fit_second_cylinder(const Points& cloud, const Cylinder& first, const CylinderConfig& cfg = {},
                              double min_share = 0.2);
 
+// Up to two cylinders in one region: fit_cylinder, then fit_second_cylinder when the first holds. When the
+// first is refused for its inlier share alone (two cans side by side may each hold less than
+// min_inlier_ratio), what it leaves is fitted too; if that holds, and what it leaves in turn holds (the
+// first, fitted again on its own points: a box's corner beside a can is then flat faces), and the two
+// together explain min_inlier_ratio of the region, both are returned. The second is valid = false with
+// the reason when there is none.
+std::pair<Cylinder, Cylinder> fit_cylinders_in_region(const Points& cloud, const CylinderConfig& cfg = {},
+                                                      double min_second_share = 0.2);
+
 // yaw of an axis, atan2(y, x) in degrees folded into (-90, 90] (an axis has no sign).
 double axis_yaw_deg(const Eigen::Vector3d& axis);
 
