@@ -95,6 +95,30 @@ void score(const gf::PacketList& cyl, const std::vector<Truth>& truth, Tally& ta
   ++tally.frames;
 }
 
+// The overlay of what find_cylinders reported on `rgb` (its cylinders moved into the camera frame by
+// T_camera_world), written to build/accuracy/<folder>/<name>.png; false when it cannot be written.
+bool write_overlay(const cv::Mat& rgb, const gf::Camera& cam, const gf::Frame& out,
+                   const Eigen::Isometry3d& T_camera_world, const std::string& folder,
+                   const std::string& name) {
+  const auto& cl = out.output("cylinders").get<gf::PacketList>();
+  std::vector<gf::Cylinder> all;
+  for (std::size_t k = 0; k < cl.size(); ++k) {
+    gf::Cylinder c = cl.get<gf::Cylinder>(k);
+    c.center = T_camera_world * c.center;
+    c.axis = T_camera_world.linear() * c.axis;
+    all.push_back(c);
+  }
+  gf::io::OverlayScene s;
+  s.camera = &cam;
+  s.cylinders = &all;
+  s.rejected = &out.output("rejected").get<gf::Rejections>();
+  cv::Mat bgr;
+  cv::cvtColor(gf::io::draw_overlay(rgb, s), bgr, cv::COLOR_RGB2BGR);
+  const fs::path dir = fs::path(GF_BINARY_DIR) / "accuracy" / folder;
+  fs::create_directories(dir);
+  return cv::imwrite((dir / (name + ".png")).string(), bgr);
+}
+
 }  // namespace
 
 // 30 random scenes (two red cylinders, a red box, a red ball each), each seen from a random viewpoint with
@@ -304,18 +328,7 @@ TEST(FindCylinders, RealFramesOfRedCylinders) {
     nlohmann::json rejected = nlohmann::json::array();
     for (const auto& r : out.output("rejected").get<gf::Rejections>().items) rejected.push_back(r.reason);
     // The overlay of what the graph reported, to look at: build/accuracy/real/<frame>.png.
-    {
-      std::vector<gf::Cylinder> all;
-      for (std::size_t k = 0; k < cyl.size(); ++k) all.push_back(cyl.get<gf::Cylinder>(k));
-      gf::io::OverlayScene s;
-      s.camera = &seq.camera;
-      s.cylinders = &all;
-      s.rejected = &out.output("rejected").get<gf::Rejections>();
-      cv::Mat bgr;
-      cv::cvtColor(gf::io::draw_overlay(rgb.mat, s), bgr, cv::COLOR_RGB2BGR);
-      fs::create_directories(fs::path(GF_BINARY_DIR) / "accuracy" / "real");
-      EXPECT_TRUE(cv::imwrite(GF_BINARY_DIR "/accuracy/real/" + std::string(rc.set) + ".png", bgr));
-    }
+    EXPECT_TRUE(write_overlay(rgb.mat, seq.camera, out, Eigen::Isometry3d::Identity(), "real", rc.set));
     const bool holds = rc.cylinders < 0 ? t.found == t.required && t.false_pos == 0
                                         : int(cyl.size()) == rc.cylinders && radius_found;
     report[rc.set] = {{"holds", holds}, {"open", rc.open}, {"cylinders", fits}, {"rejected", rejected}};
@@ -416,30 +429,6 @@ TEST(FindCylinders, RealTumFrameHasNoRedCylinder) {
   EXPECT_TRUE(cv::imwrite(GF_BINARY_DIR "/accuracy/find_cylinders_o3d_tum.png", bgr));
 }
 
-// The overlay of what find_cylinders reported on a simulated frame (cylinders drawn in the camera frame),
-// to look at: build/accuracy/touch/<name>.png.
-static void write_overlay(const gf::sim::Frame& f, const gf::Camera& cam, const gf::Frame& out,
-                          const std::string& name) {
-  const auto& cl = out.output("cylinders").get<gf::PacketList>();
-  std::vector<gf::Cylinder> all;
-  const Eigen::Isometry3d T_cw = f.T_world_camera.inverse();
-  for (std::size_t k = 0; k < cl.size(); ++k) {
-    gf::Cylinder c = cl.get<gf::Cylinder>(k);
-    c.center = T_cw * c.center;
-    c.axis = T_cw.linear() * c.axis;
-    all.push_back(c);
-  }
-  gf::io::OverlayScene s;
-  s.camera = &cam;
-  s.cylinders = &all;
-  s.rejected = &out.output("rejected").get<gf::Rejections>();
-  cv::Mat bgr;
-  cv::cvtColor(gf::io::draw_overlay(f.rgb, s), bgr, cv::COLOR_RGB2BGR);
-  const fs::path dir = fs::path(GF_BINARY_DIR) / "accuracy" / "touch";
-  fs::create_directories(dir);
-  cv::imwrite((dir / (name + ".png")).string(), bgr);
-}
-
 // A red can for the touching scenes.
 static gf::sim::Object red_can(const char* id, double radius, double length, bool standing) {
   gf::sim::Object can;
@@ -462,7 +451,7 @@ static void run_scene(gf::Graph& g, const gf::sim::World& w, unsigned sim_seed, 
   score(out.output("cylinders").get<gf::PacketList>(), truths(w, f, Eigen::Isometry3d::Identity(), nullptr),
         t, name);
   if (!print) return;
-  write_overlay(f, sim.camera(), out, name);
+  write_overlay(f.rgb, sim.camera(), out, f.T_world_camera.inverse(), "touch", name);
   for (const auto& r : out.output("rejected").get<gf::Rejections>().items)
     std::printf("   %s: %s\n", name.c_str(), r.reason.c_str());
 }

@@ -399,14 +399,18 @@ std::pair<double, double> inlier_extent(const std::vector<double>& ts, double si
   return {tmin, tmax};
 }
 
+void require_normals(const Points& cloud) {
+  if (cloud.normals.size() != cloud.xyz.size())
+    throw std::invalid_argument("cylinder fit needs a normal per point (" + std::to_string(cloud.xyz.size()) +
+                                " points, " + std::to_string(cloud.normals.size()) + " normals)");
+}
+
 // One cylinder fit to the whole cloud: from the best RANSAC hypothesis, or from `start` when given (a
 // model found on a larger cloud, refined and tested on this one).
 Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* start = nullptr) {
   const auto& P = cloud.xyz;
   const auto& N = cloud.normals;
-  if (N.size() != P.size())
-    throw std::invalid_argument("cylinder fit needs a normal per point (" + std::to_string(P.size()) +
-                                " points, " + std::to_string(N.size()) + " normals)");
+  require_normals(cloud);
   Cylinder out;
   out.candidates = int(P.size());
   if (int(P.size()) < std::max(cfg.min_points, 2)) {
@@ -699,9 +703,22 @@ double normal_turn_across(const Points& cloud, const std::vector<std::size_t>& i
   return turn;
 }
 
+// The points (with their normals) for which `keep(k)` holds.
+template <class Keep>
+Points points_where(const Points& cloud, Keep keep) {
+  Points out;
+  for (std::size_t k = 0; k < cloud.xyz.size(); ++k)
+    if (keep(k)) out.xyz.push_back(cloud.xyz[k]), out.normals.push_back(cloud.normals[k]);
+  return out;
+}
+
+// Refused for its inlier share alone: it passed the shape tests (the share test comes after them).
+bool refused_for_share(const Cylinder& c) {
+  return !c.valid && c.reason.rfind("inlier share ", 0) == 0;
+}
+
 bool refused_for_faces_or_share(const Cylinder& c) {
-  return !c.valid && (c.reason.find("flat faces") != std::string::npos ||
-                      c.reason.find("min_inlier_ratio") != std::string::npos);
+  return refused_for_share(c) || (!c.valid && c.reason.find("flat faces") != std::string::npos);
 }
 
 }  // namespace
@@ -736,13 +753,10 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
     for (std::size_t k : inl) mean_n += rest.normals[k];
     const double sign = mean_n.dot(pl.normal) < 0 ? -1 : 1;
     faces.emplace_back(sign * pl.normal.x(), sign * pl.normal.y(), sign * pl.normal.z(), sign * pl.d);
-    Points next;
-    for (std::size_t k = 0; k < rest.xyz.size(); ++k) {
-      const bool on_face = std::abs(pl.normal.dot(rest.xyz[k]) + pl.d) <= cfg.distance_threshold_m &&
-                           std::abs(pl.normal.dot(rest.normals[k])) >= cos_take;
-      if (!on_face) next.xyz.push_back(rest.xyz[k]), next.normals.push_back(rest.normals[k]);
-    }
-    rest = std::move(next);
+    rest = points_where(rest, [&](std::size_t k) {
+      return std::abs(pl.normal.dot(rest.xyz[k]) + pl.d) > cfg.distance_threshold_m ||
+             std::abs(pl.normal.dot(rest.normals[k])) < cos_take;  // not on the face
+    });
   }
   if (faces.empty()) return out;
   const int n = int(faces.size());
@@ -752,7 +766,7 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
   // The first fit was refused for its share alone (it passed the shape tests): it may be the can, which
   // the box's points outnumbered, while the refit took what the faces left of the box. Refine it on what
   // remains too, and take it where the refit is refused.
-  if (!again.valid && out.reason.find("min_inlier_ratio") != std::string::npos) {
+  if (!again.valid && refused_for_share(out)) {
     const Model first{out.center, out.axis, out.radius_m};
     Cylinder from_first = fit_one(rest, cfg, &first);
     if (from_first.valid) again = std::move(from_first);
@@ -805,14 +819,12 @@ Cylinder fit_second_cylinder(const Points& cloud, const Cylinder& first, const C
   }
   const double thr = cfg.distance_threshold_m, r_out = first.radius_m + 1.5 * thr;
   const double half = 0.5 * first.length_m + 2 * thr;
-  Points rest;
-  for (std::size_t k = 0; k < cloud.xyz.size(); ++k) {
+  require_normals(cloud);
+  const Points rest = points_where(cloud, [&](std::size_t k) {
     const Eigen::Vector3d q = cloud.xyz[k] - first.center;
     const double t = q.dot(first.axis);
-    if (std::abs(t) <= half && (q - t * first.axis).norm() <= r_out) continue;
-    rest.xyz.push_back(cloud.xyz[k]);
-    if (k < cloud.normals.size()) rest.normals.push_back(cloud.normals[k]);
-  }
+    return std::abs(t) > half || (q - t * first.axis).norm() > r_out;  // outside the first's solid
+  });
   const std::size_t need =
       std::max(std::size_t(std::max(cfg.min_points, 2)), std::size_t(min_share * double(cloud.xyz.size())));
   if (rest.xyz.size() < need) {
@@ -821,17 +833,7 @@ Cylinder fit_second_cylinder(const Points& cloud, const Cylinder& first, const C
     return out;
   }
   Cylinder second = fit_cylinder(rest, cfg);
-  if (!second.valid) {
-    second.reason = "no second cylinder: " + second.reason;
-    return second;
-  }
-  const double axis_deg = std::acos(std::min(1.0, std::abs(second.axis.dot(first.axis)))) * 180 / kPi;
-  const Eigen::Vector3d d = second.center - first.center;
-  const double line = (d - d.dot(first.axis) * first.axis).norm();
-  if (axis_deg <= 6 && line <= 0.015) {
-    second.valid = false;
-    second.reason = "no second cylinder: the fit to what the first leaves is the first again";
-  }
+  if (!second.valid) second.reason = "no second cylinder: " + second.reason;
   return second;
 }
 
@@ -846,7 +848,7 @@ std::pair<Cylinder, Cylinder> fit_cylinders_in_region(const Points& cloud, const
   // than min_inlier_ratio of their region. What the first leaves is fitted; if that holds, and what this
   // second fit leaves holds too (the first, fitted again on its own points), and the two together explain
   // min_inlier_ratio of the region, both are cylinders.
-  if (first.reason.rfind("inlier share ", 0) != 0) return {first, none};
+  if (!refused_for_share(first)) return {first, none};
   Cylinder model = first;
   model.valid = true;
   Cylinder second = fit_second_cylinder(cloud, model, cfg, min_second_share);

@@ -106,8 +106,8 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg = {});
 // The second cylinder of a region whose first fit holds: two cans side by side make one region of their
 // colour, and the first fit takes one of them. The points that fit leaves (outside its solid, inflated by
 // 1.5 x distance_threshold_m around and 2 x at the lids) are fitted as fit_cylinder does, when they number
-// at least min_points and min_share of the region; a fit the same as the first (axis within 6 deg, line
-// within 1.5 cm) is refused. Refused with a reason otherwise ("no second cylinder: ...").
+// at least min_points and min_share of the region (a duplicate of the first is accept_cylinders' to drop).
+// Refused with a reason otherwise ("no second cylinder: ..."). Throws as fit_cylinder does.
 Cylinder fit_second_cylinder(const Points& cloud, const Cylinder& first, const CylinderConfig& cfg = {},
                              double min_share = 0.2);
 
