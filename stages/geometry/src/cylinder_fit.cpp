@@ -234,6 +234,33 @@ void refine(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& u, M
   }
 }
 
+// The standard error of a refined model's radius: sigma^2 (J^T J)^-1 at the model, sigma^2 the residuals'
+// variance (n - 5 degrees of freedom). A narrow arc leaves the radius free to trade against the axis
+// point's depth, and (J^T J)^-1 grows with it. Infinite when the equations are singular.
+double radius_standard_error(const std::vector<Eigen::Vector3d>& pts, const Model& m,
+                             const Eigen::Vector3d& u) {
+  const bool constrained = u.squaredNorm() > 0;
+  Eigen::Vector3d e1, e2;
+  if (constrained) {
+    e1 = u.cross(m.a).normalized();
+    e2 = m.a.cross(e1);
+  } else {
+    e1 = perpendicular(m.a);
+    e2 = m.a.cross(e1);
+  }
+  Normal5 ne = normal_equations(pts, m, e1, e2, constrained);
+  const double dof = double(pts.size()) - (constrained ? 4 : 5);
+  if (dof <= 0) return std::numeric_limits<double>::infinity();
+  if (constrained) ne.H(3, 3) = 1;  // beta is not a parameter
+  const Eigen::LDLT<Eigen::Matrix<double, 5, 5>> ldlt(ne.H);
+  Eigen::Matrix<double, 5, 1> e = Eigen::Matrix<double, 5, 1>::Zero();
+  e(4) = 1;
+  const double hrr = ldlt.solve(e)(4);
+  if (ldlt.info() != Eigen::Success || !std::isfinite(hrr) || hrr <= 0)
+    return std::numeric_limits<double>::infinity();
+  return std::sqrt(ne.cost / dof * hrr);
+}
+
 // atan2(y, x) within 2.5e-7 rad (1.4e-5 deg) of std::atan2, for angles that only fall into 10-degree bins or
 // enter differences of bin means: atan on [0, 1] as t P(t^2), P of degree 6 (a least-squares fit weighted
 // towards minimax; the bound is its largest error over 200,001 points of [0, 1]), then the octant.
@@ -496,6 +523,7 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
     }
   };
   Tester gate = tester;
+  double radius_sigma = 0;
   constexpr int kRounds = 4;
   for (int round = 0; round < kRounds; ++round) {
     const bool last = round == kRounds - 1;
@@ -513,7 +541,10 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
     }
     if (fit_pts.size() < 5) break;
     refine(fit_pts, constrained ? u : Eigen::Vector3d::Zero(), best, last ? 1e-10 : 1e-7);
-    if (last) break;  // the gate only serves the next round's selection
+    if (last) {
+      radius_sigma = radius_standard_error(fit_pts, best, constrained ? u : Eigen::Vector3d::Zero());
+      break;  // the gate only serves the next round's selection
+    }
     for (std::size_t i = 0; i < n_in; ++i) res[i] = std::abs(res[i]);
     const auto mid = res.begin() + std::ptrdiff_t(n_in / 2);
     std::nth_element(res.begin(), mid, res.begin() + std::ptrdiff_t(n_in));
@@ -539,6 +570,7 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
   const auto [tmin, tmax] = inlier_extent(ts, sign, 1.5 * cfg.distance_threshold_m);
   out.axis = a;
   out.radius_m = best.r;
+  out.radius_sigma_m = radius_sigma;
   out.inliers = int(inliers.size());
   if (!inliers.empty()) {
     out.length_m = tmax - tmin;

@@ -91,11 +91,12 @@ struct Cylinder {
   double length_m = 0;  // inlier extent along the axis
   double yaw_deg = 0;   // atan2(axis.y, axis.x), folded into (-90, 90]
   int inliers = 0;
-  int candidates = 0;       // points the fit saw
-  double rms_m = 0;         // radial residual of the inliers
-  double inlier_ratio = 0;  // inliers / candidates
-  double arc_deg = 0;       // arc around the axis covered by the inliers' normals
-  std::string reason;       // why not valid
+  int candidates = 0;         // points the fit saw
+  double rms_m = 0;           // radial residual of the inliers
+  double inlier_ratio = 0;    // inliers / candidates
+  double arc_deg = 0;         // arc around the axis covered by the inliers' normals
+  double radius_sigma_m = 0;  // standard error of radius_m from the fit (residuals x the arc's geometry)
+  std::string reason;         // why not valid
 };
 
 // `plane`: a support plane n.x + d = 0 in the world frame (n unit, pointing up/out of the support).
