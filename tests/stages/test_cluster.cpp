@@ -171,9 +171,9 @@ TEST(Cluster, GeometryPluginContracts) {
   PluginLoader loader(reg);
   loader.add_search_path(GF_BINARY_DIR "/plugins");
   const LoadedPlugin& p = loader.load("geometry");
-  const std::vector<std::string> expected = {"back_project",    "centroid",     "masked_cloud",
-                                             "cylinder_ransac", "plane_ransac", "plane_contour",
-                                             "cluster",         "depth_cut",    "tangent_faces"};
+  const std::vector<std::string> expected = {
+      "back_project",  "centroid", "masked_cloud", "cylinder_ransac", "plane_ransac",
+      "plane_contour", "cluster",  "depth_cut",    "tangent_faces",   "outline_fit"};
   for (const auto& name : expected) {
     const StageEntry* e = reg.find(name);
     ASSERT_NE(e, nullptr) << name;
