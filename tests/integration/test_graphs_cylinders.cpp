@@ -167,6 +167,10 @@ TEST(FindCylinders, RandomClutterRandomViews) {
   EXPECT_EQ(with_pose.false_pos, 0);
   EXPECT_EQ(no_pose.found, no_pose.required);
   EXPECT_EQ(no_pose.false_pos, 0);
+  // The radius from depth and colour outline together (outline_fit): 0.82 and 1.11 mm at most (from
+  // depth alone, before outline_fit: 3.94 mm).
+  EXPECT_LE(with_pose.radius.max(), 0.002);
+  EXPECT_LE(no_pose.radius.max(), 0.002);
 }
 
 namespace {
@@ -275,9 +279,9 @@ const RealCase kReal[] = {
     {"ycbv_0049_bowl", -1, 0, ""},
     {"ycbv_0000_mug", -1, 0,
      "held out: the mug, partly hidden by a red foam brick, is refused (inlier share 0.36)"},
-    {"uois_image_0000", 1, 0.0331,
-     "the soup can is found (32.2 mm), but the orange drill's motor housing is reported as a cylinder "
-     "(29.3 mm; its base is refused by tangent_faces)"},
+    // The orange drill's motor housing (29.3 mm from depth) is refused by outline_fit: its colour outline
+    // sits 2.9 px from any cylinder through its depth.
+    {"uois_image_0000", 1, 0.0331, ""},
     {"uois_image_0003", 1, 0.0331, "the soup can standing on another can is refused (inlier share 0.42)"},
     {"nv6dof_red_mug", 1, 0, ""},
     {"nv6dof_cylinder", 1, 0, ""},
@@ -357,7 +361,7 @@ TEST(FindCylinders, RealFramesOfRedCylinders) {
   for (const auto& f : report["uois_image_0000"]["cylinders"])
     can = can || std::abs(f["radius_m"].get<double>() - 0.0331) <= 0.006;
   EXPECT_TRUE(can) << "the soup can of uois_image_0000 is not found at 33.1 +- 6 mm";
-  EXPECT_GE(asserted, 6);  // the six that hold today
+  EXPECT_GE(asserted, 7);  // the seven that hold today
   EXPECT_EQ(open_now_holds, 0) << "a case on the open list holds now: update kReal";
 }
 
@@ -515,8 +519,8 @@ TEST(FindCylinders, CansTouchingRedBoxes) {
   }
   std::printf("cans touching red boxes: %d/%d found, %d false\n", found, required, false_pos);
   EXPECT_GE(required, 150);
-  EXPECT_GE(found, 132);  // 65 before faces were taken out, 129 before the gap-parted extent
-  EXPECT_LE(false_pos, 4);
+  EXPECT_GE(found, 133);    // 65 before faces were taken out, 129 before the gap-parted extent, 132 before
+  EXPECT_LE(false_pos, 3);  // outline_fit (4 before)
 }
 
 // Two red objects touching (1 mm apart) side by side, 30 scenes from random viewpoints per seed: two cans
@@ -576,7 +580,7 @@ TEST(FindCylinders, CansTouchingCansAndBalls) {
   struct Bound {
     int found, false_pos;  // today's figures: neither may get worse
   };
-  const Bound bounds[] = {{86, 0}, {170, 2}, {55, 2}, {90, 5}};
+  const Bound bounds[] = {{86, 0}, {171, 1}, {55, 2}, {90, 5}};  // lying: 170, 2 before outline_fit
   const char* env = std::getenv("GF_PAIR_SEED");
   for (int k = 0; k < 4; ++k) {
     SCOPED_TRACE(names[k]);

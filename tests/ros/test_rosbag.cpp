@@ -166,7 +166,8 @@ TEST(RosBag, RealRecordingsEqualTheirTumFolders) {
     cylinders += nlohmann::json::parse(lb[0])["outputs"]["cylinders"].size();
   }
   EXPECT_EQ(same, recs.size());  // one frame each
-  EXPECT_GE(cylinders, 5u) << "the real frames hold cans and mugs that find_cylinders finds";
+  // 4 since outline_fit refuses the drill housing of uois_image_0000 (5 with it, a false one).
+  EXPECT_GE(cylinders, 4u) << "the real frames hold cans and mugs that find_cylinders finds";
 }
 
 TEST(RosBag, EncodingsAndTheTfChainDecode) {
