@@ -147,6 +147,43 @@ Cylinder refine_with_outline(const Cylinder& cylinder, const cv::Mat& mask, cons
     return std::clamp(3 * sigma, std::min(0.002, cfg.point_tolerance_m), cfg.point_tolerance_m);
   };
   double gate = cylinder.rms_m > 0 ? gate_of(cylinder.rms_m) : cfg.point_tolerance_m;
+  // The depth points the rounds choose from, once: the mask's pixels (every stride_px) inside the fit's
+  // projected box (grown by half a radius: the fit may move that far; each round keeps those inside its
+  // own), within the fitted length less end_trim_m at either end, in the plane across the axis. The axis
+  // point moves only across the axis, so a point's axial position does not change.
+  struct Candidate {
+    Eigen::Vector2d q;
+    int u, v;
+  };
+  std::vector<Candidate> candidates;
+  {
+    const double r = 1.5 * cylinder.radius_m;
+    double u_min = 1e9, v_min = 1e9, u_max = -1e9, v_max = -1e9;
+    for (int s1 : {-1, 1})
+      for (int s2 : {-1, 1})
+        for (int s3 : {-1, 1}) {
+          const auto q = vw.project(origin + s1 * half_len * a + s2 * r * u1 + s3 * r * u2);
+          if (!q) continue;
+          u_min = std::min(u_min, q->x), u_max = std::max(u_max, q->x);
+          v_min = std::min(v_min, q->y), v_max = std::max(v_max, q->y);
+        }
+    const int u_lo = std::max(0, int(u_min) - 2), v_lo = std::max(0, int(v_min) - 2);
+    const int u_hi = std::min(mask.cols - 1, int(u_max) + 2), v_hi = std::min(mask.rows - 1, int(v_max) + 2);
+    const int stride = std::max(1, cfg.stride_px);
+    const double t_max = half_len - cfg.end_trim_m;
+    const Eigen::Matrix3d R = T_world_camera.linear();
+    const Eigen::Vector3d t0 = T_world_camera.translation() - origin;
+    for (int v = v_lo; v <= v_hi; v += stride) {
+      const uchar* mr = mask.ptr<uchar>(v);
+      const float* zr = depth.ptr<float>(v);
+      for (int u = u_lo; u <= u_hi; u += stride) {
+        if (!mr[u] || !std::isfinite(zr[u]) || zr[u] <= 0) continue;
+        const Eigen::Vector3d q = R * pixel_to_camera(u, v, zr[u], cam) + t0;
+        if (std::abs(q.dot(a)) > t_max) continue;
+        candidates.push_back({flat(q), u, v});
+      }
+    }
+  }
   // The limbs and the depth points around model m.
   auto gather = [&](const Eigen::Vector3d& m) {
     const Eigen::Vector3d c = axis_point(m);
@@ -173,7 +210,7 @@ Cylinder refine_with_outline(const Cylinder& cylinder, const cv::Mat& mask, cons
         limbs.push_back({flat(eye - origin), d2.normalized(), cfg.pixel_sigma_px * m_per_px, m_per_px});
       }
     }
-    // Depth points: the mask's pixels inside the fit's projected box.
+    // Depth points: those near the surface, inside the fit's projected box (not a neighbour's).
     pts.clear();
     double u_min = 1e9, v_min = 1e9, u_max = -1e9, v_max = -1e9;
     for (int s1 : {-1, 1})
@@ -184,24 +221,10 @@ Cylinder refine_with_outline(const Cylinder& cylinder, const cv::Mat& mask, cons
           u_min = std::min(u_min, q->x), u_max = std::max(u_max, q->x);
           v_min = std::min(v_min, q->y), v_max = std::max(v_max, q->y);
         }
-    if (u_min > u_max) return;
-    const int u_lo = std::max(0, int(u_min) - 2), v_lo = std::max(0, int(v_min) - 2);
-    const int u_hi = std::min(mask.cols - 1, int(u_max) + 2), v_hi = std::min(mask.rows - 1, int(v_max) + 2);
-    const int stride = std::max(1, cfg.stride_px);
-    const double t_max = half_len - cfg.end_trim_m;
-    for (int v = v_lo; v <= v_hi; v += stride) {
-      const uchar* mr = mask.ptr<uchar>(v);
-      const float* zr = depth.ptr<float>(v);
-      for (int u = u_lo; u <= u_hi; u += stride) {
-        if (!mr[u] || !std::isfinite(zr[u]) || zr[u] <= 0) continue;
-        const Eigen::Vector3d p = T_world_camera * pixel_to_camera(u, v, zr[u], cam);
-        const Eigen::Vector3d q = p - c;
-        const double t = q.dot(a);
-        if (std::abs(t) > t_max) continue;
-        if (std::abs((q - t * a).norm() - r) > gate) continue;
-        pts.push_back(flat(p - origin));
-      }
-    }
+    for (const Candidate& p : candidates)
+      if (p.u >= u_min - 2 && p.u <= u_max + 2 && p.v >= v_min - 2 && p.v <= v_max + 2 &&
+          std::abs((p.q - m.head<2>()).norm() - r) <= gate)
+        pts.push_back(p.q);
   };
   // Signed distance of a limb's line from the axis point, and its derivative by the axis point.
   auto limb_distance = [](const Limb& l, const Eigen::Vector3d& m, Eigen::Vector2d* grad) {
@@ -259,15 +282,15 @@ Cylinder refine_with_outline(const Cylinder& cylinder, const cv::Mat& mask, cons
         g += w * J * (dist - x.z());
       }
       const Eigen::Vector3d delta = -H.ldlt().solve(g);
-      if (!delta.allFinite()) break;
-      double step = 1;
+      // Converged when the full step moves the axis point and the radius less than 0.1 um together.
+      if (!delta.allFinite() || delta.norm() < 1e-7) break;
       bool improved = false;
-      for (int h = 0; h < 6 && !improved; ++h, step *= 0.5) {
+      for (double step = 1; step > 0.01 && !improved; step *= 0.5) {
         const Eigen::Vector3d trial = x + step * delta;
         const double c = cost(trial);
         if (c <= cur) x = trial, cur = c, improved = true;
       }
-      if (!improved || (step * delta).norm() < 1e-9) break;
+      if (!improved) break;
     }
     gate = gate_of(sigma_p);
     const Eigen::Matrix3d cov = H.inverse();
