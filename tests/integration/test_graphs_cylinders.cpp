@@ -272,9 +272,9 @@ struct RealCase {
   const char* open;  // not empty: known not to hold yet, and why
 };
 const RealCase kReal[] = {
-    {"ycbv_0050_soup", -1, 0,
-     "the part-hidden can is fitted at 40.3 mm (true 33.1): its Xtion depth is flatter than the can (the "
-     "normals agree with 40 mm, the 70-degree visible arc cannot tell)"},
+    // The part-hidden can: 40.3 mm from its Xtion depth (flatter than the can; a 70-degree arc cannot
+    // tell), 33.6 mm (true 33.1) with its two limbs by outline_fit.
+    {"ycbv_0050_soup", -1, 0, ""},
     {"ycbv_0001_chefcan", -1, 0, ""},  // the box's rounded edge (a 17.9 mm fit) refused by tangent_faces
     {"ycbv_0049_bowl", -1, 0, ""},
     {"ycbv_0000_mug", -1, 0,
@@ -361,7 +361,7 @@ TEST(FindCylinders, RealFramesOfRedCylinders) {
   for (const auto& f : report["uois_image_0000"]["cylinders"])
     can = can || std::abs(f["radius_m"].get<double>() - 0.0331) <= 0.006;
   EXPECT_TRUE(can) << "the soup can of uois_image_0000 is not found at 33.1 +- 6 mm";
-  EXPECT_GE(asserted, 7);  // the seven that hold today
+  EXPECT_GE(asserted, 8);  // the eight that hold today
   EXPECT_EQ(open_now_holds, 0) << "a case on the open list holds now: update kReal";
 }
 

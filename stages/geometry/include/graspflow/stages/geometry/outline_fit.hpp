@@ -42,7 +42,7 @@ struct OutlineConfig {
   double point_tolerance_m = 0.006;  // a depth point this close to the surface is on it
   int stride_px = 2;                 // depth points: every stride_px-th pixel of the mask, both ways
   double end_trim_m = 0.01;          // depth points: not this close to either end (lids, rims)
-  int min_limbs = 3;                 // fewer limbs found: the fit passes unchanged
+  int min_limbs = 2;                 // fewer limbs found: the fit passes unchanged
   double max_limb_px = 2.5;          // limbs this far from the joint fit (median): refused
   int rounds = 3;                    // limbs and points found again around each new fit
 };
