@@ -66,6 +66,12 @@ inline Eigen::Isometry3d look_at(const Eigen::Vector3d& eye, const Eigen::Vector
   return T;
 }
 
+// A camera `dist` from `target` at azimuth `az` and elevation `el` (radians), z up in the image.
+inline Eigen::Isometry3d camera_at(const Eigen::Vector3d& target, double dist, double az, double el) {
+  const Eigen::Vector3d dir(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+  return look_at(target + dist * dir, target, Eigen::Vector3d::UnitZ());
+}
+
 inline double hit_cylinder(const Cyl& c, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
   double best = std::numeric_limits<double>::infinity();
   const Eigen::Vector3d q = o - c.center;

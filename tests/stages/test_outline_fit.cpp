@@ -28,9 +28,25 @@ namespace {
 
 using gf::testing::random_unit;
 
-Eigen::Isometry3d camera_at(const Eigen::Vector3d& target, double dist, double az, double el) {
-  const Eigen::Vector3d dir(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
-  return synth::look_at(target + dist * dir, target, Eigen::Vector3d::UnitZ());
+using synth::camera_at;
+
+// A free cylinder (no floor) of radius r_lo + r_span u and a camera 0.5-1.1 m from it, seen at least
+// `min_off_axis_deg` off its axis.
+struct FreeScene {
+  synth::Scene scene;
+  synth::Cyl cyl;
+  Eigen::Isometry3d T;
+};
+FreeScene free_scene(std::mt19937& rng, double r_lo, double r_span, double min_off_axis_deg) {
+  std::uniform_real_distribution<double> U(0, 1);
+  FreeScene f;
+  f.scene.floor = false;
+  f.cyl = {{0, 0, 0.3}, random_unit(rng), r_lo + r_span * U(rng), 0.08 + 0.1 * U(rng)};
+  f.scene.cylinders.push_back(f.cyl);
+  do {
+    f.T = camera_at(f.cyl.center, 0.5 + 0.6 * U(rng), 2 * synth::kPi * U(rng), 0.2 + 1.2 * U(rng));
+  } while (synth::axis_angle_deg(f.T.translation() - f.cyl.center, f.cyl.axis) < min_off_axis_deg);
+  return f;
 }
 
 // The true cylinder as a fit, its radius off by `dr` and its axis moved so that the surface point nearest
@@ -51,20 +67,14 @@ Cylinder start_from(const synth::Cyl& c, const Eigen::Isometry3d& T, double dr) 
 
 TEST(OutlineFit, RadiusComesBackFromTheOutline) {
   std::mt19937 rng(5);
-  std::uniform_real_distribution<double> U(0, 1);
   const Camera cam;
   int n = 0;
   double worst = 0, sum = 0;
   for (int i = 0; i < 30; ++i) {
-    synth::Scene s;
-    s.floor = false;
-    synth::Cyl c{{0, 0, 0.3}, random_unit(rng), 0.02 + 0.03 * U(rng), 0.08 + 0.1 * U(rng)};
-    s.cylinders.push_back(c);
-    Eigen::Isometry3d T;
-    do {
-      T = camera_at(c.center, 0.5 + 0.6 * U(rng), 2 * synth::kPi * U(rng), 0.2 + 1.2 * U(rng));
-    } while (synth::axis_angle_deg(T.translation() - c.center, c.axis) < 35);
-    const synth::Render r = synth::render(s, cam, T);
+    const FreeScene f = free_scene(rng, 0.02, 0.03, 35);
+    const synth::Cyl& c = f.cyl;
+    const Eigen::Isometry3d& T = f.T;
+    const synth::Render r = synth::render(f.scene, cam, T);
     const cv::Mat mask = r.mask(10);
     for (double dr : {-0.006, 0.006}) {
       OutlineReport rep;
@@ -86,20 +96,14 @@ TEST(OutlineFit, RadiusComesBackFromTheOutline) {
 
 TEST(OutlineFit, NoisyDepthFromTheGraphsFit) {
   std::mt19937 rng(6);
-  std::uniform_real_distribution<double> U(0, 1);
   const Camera cam;
   int n = 0;
   double worst = 0, sum = 0, worst_in = 0;
   for (int i = 0; i < 30; ++i) {
-    synth::Scene s;
-    s.floor = false;
-    synth::Cyl c{{0, 0, 0.3}, random_unit(rng), 0.02 + 0.03 * U(rng), 0.08 + 0.1 * U(rng)};
-    s.cylinders.push_back(c);
-    Eigen::Isometry3d T;
-    do {
-      T = camera_at(c.center, 0.5 + 0.6 * U(rng), 2 * synth::kPi * U(rng), 0.2 + 1.2 * U(rng));
-    } while (synth::axis_angle_deg(T.translation() - c.center, c.axis) < 35);
-    synth::Render r = synth::render(s, cam, T);
+    const FreeScene f = free_scene(rng, 0.02, 0.03, 35);
+    const synth::Cyl& c = f.cyl;
+    const Eigen::Isometry3d& T = f.T;
+    synth::Render r = synth::render(f.scene, cam, T);
     synth::add_noise(r.depth, -1, 100 + unsigned(i));
     const cv::Mat mask = r.mask(10);
     const Cylinder fit =
@@ -121,7 +125,7 @@ TEST(OutlineFit, NoisyDepthFromTheGraphsFit) {
   std::printf("noisy: %d fits, worst %.2f mm (depth alone %.2f), mean %+.2f mm\n", n, 1e3 * worst,
               1e3 * worst_in, 1e3 * sum / n);
   EXPECT_GE(n, 25);
-  EXPECT_LT(worst, 0.001);  // 0.49 mm measured; depth alone 0.73
+  EXPECT_LT(worst, 0.001);  // 0.46 mm measured; depth alone 0.73
   EXPECT_LE(worst, worst_in);
 }
 
@@ -130,19 +134,13 @@ TEST(OutlineFit, NoisyDepthFromTheGraphsFit) {
 // fit is refused with the reason, not widened.
 TEST(OutlineFit, OutlineThatDisagreesWithTheDepthIsRefused) {
   std::mt19937 rng(8);
-  std::uniform_real_distribution<double> U(0, 1);
   const Camera cam;
   int refused = 0, n = 0;
   for (int i = 0; i < 10; ++i) {
-    synth::Scene s;
-    s.floor = false;
-    synth::Cyl c{{0, 0, 0.3}, random_unit(rng), 0.03 + 0.02 * U(rng), 0.1 + 0.08 * U(rng)};
-    s.cylinders.push_back(c);
-    Eigen::Isometry3d T;
-    do {
-      T = camera_at(c.center, 0.5 + 0.3 * U(rng), 2 * synth::kPi * U(rng), 0.3 + 1.0 * U(rng));
-    } while (synth::axis_angle_deg(T.translation() - c.center, c.axis) < 45);
-    const synth::Render r = synth::render(s, cam, T);
+    const FreeScene f = free_scene(rng, 0.03, 0.02, 45);
+    const synth::Cyl& c = f.cyl;
+    const Eigen::Isometry3d& T = f.T;
+    const synth::Render r = synth::render(f.scene, cam, T);
     cv::Mat mask;
     cv::dilate(r.mask(10), mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(9, 9)));
     OutlineConfig cfg;

@@ -25,11 +25,7 @@ namespace {
 
 using gf::testing::random_unit;
 
-// A camera `dist` from `target` at azimuth `az` and elevation `el` (radians).
-Eigen::Isometry3d camera_at(const Eigen::Vector3d& target, double dist, double az, double el) {
-  const Eigen::Vector3d dir(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
-  return synth::look_at(target + dist * dir, target, Eigen::Vector3d::UnitZ());
-}
+using synth::camera_at;
 
 struct Tally {
   int fitted = 0, refused = 0;
