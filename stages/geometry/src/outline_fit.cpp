@@ -24,9 +24,7 @@ struct View {
   const Eigen::Isometry3d T_inv;  // camera <- world
 
   std::optional<cv::Point2d> project(const Eigen::Vector3d& p) const {
-    const Eigen::Vector3d c = T_inv * p;
-    if (c.z() <= 1e-6) return std::nullopt;
-    return cv::Point2d(cam.fx * c.x() / c.z() + cam.cx, cam.fy * c.y() / c.z() + cam.cy);
+    return camera_to_pixel(T_inv * p, cam);
   }
   double depth_of(const Eigen::Vector3d& p) const { return (T_inv * p).z(); }
   bool inside(int u, int v) const { return u >= 0 && v >= 0 && u < mask.cols && v < mask.rows; }

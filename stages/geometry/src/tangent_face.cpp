@@ -40,9 +40,7 @@ double radial(const Eigen::Vector3d& m, const Eigen::Vector3d& c, const Eigen::V
 enum class End { kFarther, kNearer, kCannotTell, kAttached };
 
 std::optional<cv::Point2d> project(const DepthReader& rd, const Eigen::Vector3d& p) {
-  const Eigen::Vector3d c = rd.T_inv * p;
-  if (c.z() <= 1e-6) return std::nullopt;
-  return cv::Point2d(rd.cam.fx * c.x() / c.z() + rd.cam.cx, rd.cam.fy * c.y() / c.z() + rd.cam.cy);
+  return camera_to_pixel(rd.T_inv * p, rd.cam);
 }
 
 // What the image shows beyond the arc end at angle `phi` on side `side` (+1: towards +e2), walking in the

@@ -1,7 +1,9 @@
 // Pinhole geometry shared by the geometry stages: pixel + depth to a camera-frame point (the inverse of
-// u = fx X/Z + cx, v = fy Y/Z + cy; eq. 3.1-3.2 of the reference), the organized cloud of a depth image,
-// the pixel mask of a blob, and a robust depth read around a pixel.
+// u = fx X/Z + cx, v = fy Y/Z + cy; eq. 3.1-3.2 of the reference) and back, the organized cloud of a depth
+// image, the pixel mask of a blob, and a robust depth read around a pixel.
 #pragma once
+
+#include <optional>
 
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
@@ -13,6 +15,12 @@ namespace gf::geometry {
 // Camera-frame point of pixel (u, v) at depth z (metres along the optical axis).
 inline Eigen::Vector3d pixel_to_camera(double u, double v, double z, const Camera& cam) {
   return {(u - cam.cx) * z / cam.fx, (v - cam.cy) * z / cam.fy, z};
+}
+
+// Pixel (u, v) of camera-frame point c, or nothing when it lies at or behind the image plane.
+inline std::optional<cv::Point2d> camera_to_pixel(const Eigen::Vector3d& c, const Camera& cam) {
+  if (c.z() <= 1e-6) return std::nullopt;
+  return cv::Point2d(cam.fx * c.x() / c.z() + cam.cx, cam.fy * c.y() / c.z() + cam.cy);
 }
 
 // Organized camera-frame cloud of a depth image: CV_32FC3 (X, Y, Z) per pixel, NaN where depth is missing
