@@ -31,7 +31,8 @@ class OutlineFitNode final : public Stage {
     c.param_double("end_trim_m", 0.01, 0, 1, "m", "depth points: not this close to either end (lids)");
     c.param_int("min_limbs", 2, 1, 1000, "", "fewer limbs found: the fit passes unchanged");
     c.param_double("max_limb_px", 2.5, 0.1, 100, "px",
-                   "limbs this far (median) from the joint fit: refused, outline and depth disagree");
+                   "limbs this far out or in of the joint fit (median per side, mean of the sides): refused, "
+                   "outline and depth disagree");
     c.param_int("rounds", 3, 1, 20, "", "limbs and points found again around each new fit");
     return c;
   }

@@ -40,6 +40,7 @@ struct Limb {
   Eigen::Vector2d o, d;
   double sigma_m;
   double m_per_px;
+  int side = 0;  // -1 or +1: which limb of the cross-section
 };
 
 // The limb at `p` (on the cylinder, outward normal `n`), if the colour outline shows it: the mask boundary
@@ -205,7 +206,7 @@ Cylinder refine_with_outline(const Cylinder& cylinder, const cv::Mat& mask, cons
         Eigen::Vector2d d2 = flat(ray);
         if (d2.norm() < 0.3) continue;  // a line of sight nearly along the axis
         const double m_per_px = vw.depth_of(ck + r * n) / cam.fx;
-        limbs.push_back({flat(eye - origin), d2.normalized(), cfg.pixel_sigma_px * m_per_px, m_per_px});
+        limbs.push_back({flat(eye - origin), d2.normalized(), cfg.pixel_sigma_px * m_per_px, m_per_px, side});
       }
     }
     // Depth points: those near the surface, inside the fit's projected box (not a neighbour's).
@@ -296,14 +297,27 @@ Cylinder refine_with_outline(const Cylinder& cylinder, const cv::Mat& mask, cons
   }
   if (int(limbs.size()) < cfg.min_limbs || pts.size() < 5) return cylinder;
   rep.limb_px_out = limb_px(x);
+  // How far the limbs sit out (+) or in (-) of the joint fit, in a way that an offset between the colour
+  // and the depth image does not move: the median signed offset of each side seen, averaged over the
+  // sides (an image offset moves one side out and the other in by as much; real RGB-D cameras register
+  // their images to 1-3 px).
+  std::vector<double> side_px[2];
+  for (const Limb& l : limbs)
+    side_px[l.side > 0].push_back((limb_distance(l, x, nullptr) - x.z()) / l.m_per_px);
+  int sides = 0;
+  for (const auto& v : side_px)
+    if (!v.empty()) rep.disagreement_px += median(v), ++sides;
+  rep.disagreement_px /= std::max(1, sides);
   Cylinder out = cylinder;
-  char buf[240];
-  if (rep.limb_px_out > cfg.max_limb_px || x.z() <= 0) {
+  char buf[260];
+  if (std::abs(rep.disagreement_px) > cfg.max_limb_px || x.z() <= 0) {
     out.valid = false;
     std::snprintf(buf, sizeof buf,
-                  "the colour outline and the depth disagree: %d limbs sit %.1f px (median) from the best "
-                  "cylinder through both > max_limb_px %.1f (radius %.1f mm from depth alone)",
-                  rep.limbs, rep.limb_px_out, cfg.max_limb_px, 1e3 * cylinder.radius_m);
+                  "the colour outline and the depth disagree: %d limbs on %d side%s sit %.1f px %s the best "
+                  "cylinder through both (median per side) > max_limb_px %.1f (radius %.1f mm from depth "
+                  "alone)",
+                  rep.limbs, sides, sides > 1 ? "s" : "", std::abs(rep.disagreement_px),
+                  rep.disagreement_px > 0 ? "outside" : "inside", cfg.max_limb_px, 1e3 * cylinder.radius_m);
     out.reason = buf;
     return out;
   }

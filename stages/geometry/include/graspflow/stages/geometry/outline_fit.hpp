@@ -22,8 +22,10 @@
 // re-selected and the limbs sought again around the new fit, `rounds` times. The axis direction stays.
 //
 // With fewer than min_limbs limbs the fit passes unchanged (nothing to tell). It is refused when, after
-// the joint fit, the limbs still sit more than max_limb_px from where the fit puts them (median): the
-// outline and the depth disagree, and no cylinder explains both.
+// the joint fit, the limbs still sit more than max_limb_px out of or into where the fit puts them: the
+// median signed offset of each side, averaged over the sides seen, so that an offset between the colour
+// and the depth image (real RGB-D cameras register them to 1-3 px; it moves one side out and the other in)
+// does not count. Then the outline and the depth disagree, and no cylinder explains both.
 #pragma once
 
 #include <string>
@@ -48,11 +50,12 @@ struct OutlineConfig {
 };
 
 struct OutlineReport {
-  int limbs = 0;           // limbs found (both sides, all stations) in the last round
-  int points = 0;          // depth points used in the last round
-  double radius_in_m = 0;  // the fit's radius before
-  double limb_px_in = 0;   // median distance of the limbs from where the input fit puts them, pixels
-  double limb_px_out = 0;  // ... from where the joint fit puts them
+  int limbs = 0;               // limbs found (both sides, all stations) in the last round
+  int points = 0;              // depth points used in the last round
+  double radius_in_m = 0;      // the fit's radius before
+  double limb_px_in = 0;       // median distance of the limbs from where the input fit puts them, pixels
+  double limb_px_out = 0;      // ... from where the joint fit puts them
+  double disagreement_px = 0;  // mean over the sides seen of the median signed offset (+ out) of their limbs
 };
 
 // The cylinder with its axis point and radius fitted to its depth and its limbs, unchanged when too few
