@@ -28,18 +28,22 @@ extract() {  # <path in repo>
 for s in 0000 0001 0049 0050; do
   for k in color.png depth.png label.png meta.mat; do extract "Example-Scenes/$s/000001-$k"; done
 done
+# Two later frames of the same videos (the camera has moved a little; the sensor noise is new).
+for sf in 0000/000015 0050/000010; do
+  for k in color.png depth.png label.png meta.mat; do extract "Example-Scenes/$sf-$k"; done
+done
 for m in 002_master_chef_can 003_cracker_box 004_sugar_box 005_tomato_soup_can 006_mustard_bottle \
   007_tuna_fish_can 009_gelatin_box 010_potted_meat_can 011_banana 024_bowl 025_mug 035_power_drill \
   061_foam_brick; do
   extract "models/$m/points.xyz"
 done
 
-conv() {  # <set name> <scene> [--not-annotated TEXT]...
+conv() {  # <set name> <scene> [--not-annotated TEXT]... (frame 000001, or $FRAME)
   local name=$1 scene=$2
   shift 2
   rm -rf "${OUT:?}/$name"
   "$PY" "$HERE/ycbv_to_tum.py" --scene "$TMP/src/Example-Scenes/$scene" --models "$TMP/src/models" \
-    --frames 000001 --out "$OUT/$name" --source-root "$TMP/src" --overlay "$OUT/$name.truth.png" "$@"
+    --frames "${FRAME:-000001}" --out "$OUT/$name" --source-root "$TMP/src" --overlay "$OUT/$name.truth.png" "$@"
 }
 readme() {  # <set name> <what is in the frame> <use>
   "$PY" - "$OUT/$1" "$2" "$3" "$full" <<'PYEOF'
@@ -87,6 +91,10 @@ conv ycbv_0049_bowl 0049 \
   --not-annotated "a cardboard box and a red/yellow toy at the back (top right)"
 conv ycbv_0000_mug 0000 \
   --not-annotated "a keyboard, cables and white paper at the back; no other red object"
+FRAME=000015 conv ycbv_0000_mug_f15 0000 \
+  --not-annotated "a keyboard, cables and white paper at the back; no other red object"
+FRAME=000010 conv ycbv_0050_soup_f10 0050 \
+  --not-annotated "a red Cheez-It box on the shelf behind the table (top left), partly cut by the top border"
 readme ycbv_0050_soup \
   "a chequered table: red tomato soup can standing (partly hidden by a mustard bottle), red cracker box, red/black power drill, banana, mustard bottle" \
   "development: a red can among a red box and a red drill"
@@ -99,6 +107,12 @@ readme ycbv_0049_bowl \
 readme ycbv_0000_mug \
   "dark desk: red enamel mug standing (partly hidden by a red foam brick), red/white gelatin box" \
   "HELD OUT: not for development or tuning; run it only to check a finished graph (a red cylinder among red boxes)"
+readme ycbv_0000_mug_f15 \
+  "frame 000015 of ycbv_0000_mug's video: the red mug behind the red foam brick, the gelatin box" \
+  "HELD OUT until session 13 (2026-12-23), which ran it once to check outline_fit (it showed the colour-depth offset)"
+readme ycbv_0050_soup_f10 \
+  "frame 000010 of ycbv_0050_soup's video: the soup can behind the mustard bottle, the cracker box, the drill" \
+  "HELD OUT until session 13 (2026-12-23), which ran it once: the can's axis is fitted 8.9 deg off"
 cat >"$OUT/README.txt" <<EOF2
 Real YCB-Video frames in TUM layout with truth.json, made by scripts/realdata_sets.sh from
 github.com/carlocolizzi/YCB-Video_Augmented_Dataset at $full.
@@ -107,6 +121,8 @@ LICENCE: MIT (YCB-Video, see each README.txt); the same sets are in tests/data w
   ycbv_0001_chefcan  development  blue can, red box (no red cylinder)
   ycbv_0049_bowl     development  red bowl and red stripe, a blue tuna can (no red cylinder)
   ycbv_0000_mug      HELD OUT     red mug among red boxes: not for development or tuning
+  ycbv_0000_mug_f15  later frame  the same video, frame 000015 (run once, by session 13)
+  ycbv_0050_soup_f10 later frame  the same video as ycbv_0050_soup, frame 000010 (run once, by session 13)
 Score a run:  scripts/score_cylinders.py --truth SET/truth.json --outputs RUN/outputs.jsonl
 EOF2
 echo "sets written to $OUT (source commit $full)"

@@ -283,6 +283,11 @@ const RealCase kReal[] = {
     // sits 2.9 px from any cylinder through its depth.
     {"uois_image_0000", 1, 0.0331, ""},
     {"uois_image_0003", 1, 0.0331, "the soup can standing on another can is refused (inlier share 0.42)"},
+    // Later frames of two of those videos, run once each by session 13 (the camera moved a little).
+    {"ycbv_0000_mug_f15", -1, 0, ""},
+    {"ycbv_0050_soup_f10", -1, 0,
+     "the can's axis is fitted 8.9 deg off (radius 30.5 mm, axis line 3.8 mm): 70 degrees of it show, half "
+     "hidden by the mustard bottle"},
     {"nv6dof_red_mug", 1, 0, ""},
     {"nv6dof_cylinder", 1, 0, ""},
     {"nv6dof_cheezit", 0, 0, ""},
@@ -361,7 +366,7 @@ TEST(FindCylinders, RealFramesOfRedCylinders) {
   for (const auto& f : report["uois_image_0000"]["cylinders"])
     can = can || std::abs(f["radius_m"].get<double>() - 0.0331) <= 0.006;
   EXPECT_TRUE(can) << "the soup can of uois_image_0000 is not found at 33.1 +- 6 mm";
-  EXPECT_GE(asserted, 8);  // the eight that hold today
+  EXPECT_GE(asserted, 9);  // the nine that hold today
   EXPECT_EQ(open_now_holds, 0) << "a case on the open list holds now: update kReal";
 }
 
