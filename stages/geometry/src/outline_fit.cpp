@@ -34,8 +34,8 @@ struct View {
   }
 };
 
-// In the plane across the axis, with the input fit's axis point as origin and (u1, u2) as axes: a depth
-// point, or a limb's line of sight (through `o`, direction `d`, both unit and 2-D) with its noise in metres.
+// A limb's line of sight in the plane across the axis (the input fit's axis point as origin, (u1, u2) as
+// axes): through `o`, unit direction `d`; its noise in metres and the metres a pixel spans there.
 struct Limb {
   Eigen::Vector2d o, d;
   double sigma_m;
@@ -43,9 +43,10 @@ struct Limb {
   int side = 0;  // -1 or +1: which limb of the cross-section
 };
 
-// The limb at `p` (on the cylinder, outward normal `n`), if the colour outline shows it: the mask boundary
-// nearest to p's projection along the projected normal, inside for 2 pixels and outside for 2, with nothing
-// nearer than the cylinder beyond it. Returns the boundary's pixel.
+// The limb at `p` (on the cylinder of axis point `c`, direction `a`, radius `r`; outward normal `n`), if
+// the colour outline shows it: the mask boundary nearest to p's projection along the projected normal,
+// inside for 2 pixels and outside for 2, whose depth inside lies on the cylinder and whose depth beyond
+// steps away (or is missing). Returns the boundary's pixel.
 std::optional<cv::Point2d> find_limb(const View& vw, const Eigen::Vector3d& c, const Eigen::Vector3d& a,
                                      const Eigen::Vector3d& p, const Eigen::Vector3d& n, double r,
                                      const OutlineConfig& cfg) {
