@@ -181,7 +181,8 @@ Normal5 normal_equations(const std::vector<Eigen::Vector3d>& pts, const Model& m
 // Gauss-Newton on the radial residuals of `pts`. Direction: 2 DOF, or the yaw about `u` only when u != 0.
 // Converged when a full step moves the axis point, the direction and the radius (m, rad, m; summed) less
 // than `tol`.
-void refine(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& u, Model& m, double tol) {
+// Returns the cost and normal equations at the final model (in its frame).
+Normal5 refine(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& u, Model& m, double tol) {
   const bool constrained = u.squaredNorm() > 0;
   auto frame = [&](const Model& mm, Eigen::Vector3d& e1, Eigen::Vector3d& e2) {
     if (constrained) {
@@ -232,24 +233,15 @@ void refine(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& u, M
     e2 = t2;
     if (change < tol) break;
   }
+  return cur;
 }
 
-// The standard error of a refined model's radius: sigma^2 (J^T J)^-1 at the model, sigma^2 the residuals'
-// variance (n - 5 degrees of freedom). A narrow arc leaves the radius free to trade against the axis
-// point's depth, and (J^T J)^-1 grows with it. Infinite when the equations are singular.
-double radius_standard_error(const std::vector<Eigen::Vector3d>& pts, const Model& m,
-                             const Eigen::Vector3d& u) {
-  const bool constrained = u.squaredNorm() > 0;
-  Eigen::Vector3d e1, e2;
-  if (constrained) {
-    e1 = u.cross(m.a).normalized();
-    e2 = m.a.cross(e1);
-  } else {
-    e1 = perpendicular(m.a);
-    e2 = m.a.cross(e1);
-  }
-  Normal5 ne = normal_equations(pts, m, e1, e2, constrained);
-  const double dof = double(pts.size()) - (constrained ? 4 : 5);
+// The standard error of a refined model's radius from the normal equations there (refine's result):
+// sigma^2 (J^T J)^-1, sigma^2 the residuals' variance over n - 5 degrees of freedom (n - 4 when the
+// direction is constrained). A narrow arc leaves the radius free to trade against the axis point's depth,
+// and (J^T J)^-1 grows with it. Infinite when the equations are singular.
+double radius_standard_error(Normal5 ne, std::size_t n, bool constrained) {
+  const double dof = double(n) - (constrained ? 4 : 5);
   if (dof <= 0) return std::numeric_limits<double>::infinity();
   if (constrained) ne.H(3, 3) = 1;  // beta is not a parameter
   const Eigen::LDLT<Eigen::Matrix<double, 5, 5>> ldlt(ne.H);
@@ -540,9 +532,9 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
       if (ts[i] >= lo && ts[i] <= hi) fit_pts.push_back(P[inliers[i]]);
     }
     if (fit_pts.size() < 5) break;
-    refine(fit_pts, constrained ? u : Eigen::Vector3d::Zero(), best, last ? 1e-10 : 1e-7);
+    const Normal5 at = refine(fit_pts, constrained ? u : Eigen::Vector3d::Zero(), best, last ? 1e-10 : 1e-7);
     if (last) {
-      radius_sigma = radius_standard_error(fit_pts, best, constrained ? u : Eigen::Vector3d::Zero());
+      radius_sigma = radius_standard_error(at, fit_pts.size(), constrained);
       break;  // the gate only serves the next round's selection
     }
     for (std::size_t i = 0; i < n_in; ++i) res[i] = std::abs(res[i]);

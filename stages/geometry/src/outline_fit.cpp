@@ -151,24 +151,32 @@ Cylinder refine_with_outline(const Cylinder& cylinder, const cv::Mat& mask, cons
   // projected box (grown by half a radius: the fit may move that far; each round keeps those inside its
   // own), within the fitted length less end_trim_m at either end, in the plane across the axis. The axis
   // point moves only across the axis, so a point's axial position does not change.
+  // The image box of the solid of radius r around the axis through c, over the fitted length.
+  struct Box {
+    double u_min = 1e9, v_min = 1e9, u_max = -1e9, v_max = -1e9;
+  };
+  auto image_box = [&](const Eigen::Vector3d& c, double r) {
+    Box b;
+    for (int s1 : {-1, 1})
+      for (int s2 : {-1, 1})
+        for (int s3 : {-1, 1}) {
+          const auto q = vw.project(c + s1 * half_len * a + s2 * r * u1 + s3 * r * u2);
+          if (!q) continue;
+          b.u_min = std::min(b.u_min, q->x), b.u_max = std::max(b.u_max, q->x);
+          b.v_min = std::min(b.v_min, q->y), b.v_max = std::max(b.v_max, q->y);
+        }
+    return b;
+  };
   struct Candidate {
     Eigen::Vector2d q;
     int u, v;
   };
   std::vector<Candidate> candidates;
   {
-    const double r = 1.5 * cylinder.radius_m;
-    double u_min = 1e9, v_min = 1e9, u_max = -1e9, v_max = -1e9;
-    for (int s1 : {-1, 1})
-      for (int s2 : {-1, 1})
-        for (int s3 : {-1, 1}) {
-          const auto q = vw.project(origin + s1 * half_len * a + s2 * r * u1 + s3 * r * u2);
-          if (!q) continue;
-          u_min = std::min(u_min, q->x), u_max = std::max(u_max, q->x);
-          v_min = std::min(v_min, q->y), v_max = std::max(v_max, q->y);
-        }
-    const int u_lo = std::max(0, int(u_min) - 2), v_lo = std::max(0, int(v_min) - 2);
-    const int u_hi = std::min(mask.cols - 1, int(u_max) + 2), v_hi = std::min(mask.rows - 1, int(v_max) + 2);
+    const Box b = image_box(origin, 1.5 * cylinder.radius_m);
+    const int u_lo = std::max(0, int(b.u_min) - 2), v_lo = std::max(0, int(b.v_min) - 2);
+    const int u_hi = std::min(mask.cols - 1, int(b.u_max) + 2),
+              v_hi = std::min(mask.rows - 1, int(b.v_max) + 2);
     const int stride = std::max(1, cfg.stride_px);
     const double t_max = half_len - cfg.end_trim_m;
     const Eigen::Matrix3d R = T_world_camera.linear();
@@ -212,17 +220,9 @@ Cylinder refine_with_outline(const Cylinder& cylinder, const cv::Mat& mask, cons
     }
     // Depth points: those near the surface, inside the fit's projected box (not a neighbour's).
     pts.clear();
-    double u_min = 1e9, v_min = 1e9, u_max = -1e9, v_max = -1e9;
-    for (int s1 : {-1, 1})
-      for (int s2 : {-1, 1})
-        for (int s3 : {-1, 1}) {
-          const auto q = vw.project(c + s1 * half_len * a + s2 * r * u1 + s3 * r * u2);
-          if (!q) continue;
-          u_min = std::min(u_min, q->x), u_max = std::max(u_max, q->x);
-          v_min = std::min(v_min, q->y), v_max = std::max(v_max, q->y);
-        }
+    const Box b = image_box(c, r);
     for (const Candidate& p : candidates)
-      if (p.u >= u_min - 2 && p.u <= u_max + 2 && p.v >= v_min - 2 && p.v <= v_max + 2 &&
+      if (p.u >= b.u_min - 2 && p.u <= b.u_max + 2 && p.v >= b.v_min - 2 && p.v <= b.v_max + 2 &&
           std::abs((p.q - m.head<2>()).norm() - r) <= gate)
         pts.push_back(p.q);
   };
