@@ -30,7 +30,7 @@ struct View {
   bool inside(int u, int v) const { return u >= 0 && v >= 0 && u < mask.cols && v < mask.rows; }
   // The world direction of the line of sight through pixel (u, v).
   Eigen::Vector3d ray(double u, double v) const {
-    return (T.linear() * Eigen::Vector3d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1)).normalized();
+    return (T.linear() * pixel_to_camera(u, v, 1, cam)).normalized();
   }
 };
 
