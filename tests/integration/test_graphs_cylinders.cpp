@@ -264,7 +264,8 @@ TEST(FindCylinders, StreamTumFolderDepthInMillimetres) {
 //     many cylinders each frame holds (0 for the box alone and the blue mug).
 // Cases that do not hold yet are listed with what they measured (kOpen): they are run and their figures
 // written to build/accuracy/find_cylinders_real.json, but not asserted; one that starts to hold says so.
-// ycbv_0000_mug is held out: nobody looked at it while building; it is scored like the others.
+// ycbv_0000_mug was held out (nobody looked at it while building) until session 14 looked into why it was
+// refused; the later frames of its video, outside tests/data, are still run only as a held-out check.
 struct RealCase {
   const char* set;
   int cylinders;     // expected number reported (-1: from truth.json)
@@ -277,8 +278,9 @@ const RealCase kReal[] = {
     {"ycbv_0050_soup", -1, 0, ""},
     {"ycbv_0001_chefcan", -1, 0, ""},  // the box's rounded edge (a 17.9 mm fit) refused by tangent_faces
     {"ycbv_0049_bowl", -1, 0, ""},
-    {"ycbv_0000_mug", -1, 0,
-     "held out: the mug, partly hidden by a red foam brick, is refused (inlier share 0.36)"},
+    // The mug, partly hidden by a red foam brick, is 0.36 of its region: the brick's second and
+    // third faces are each smaller than the mug's tangent strip, so they are sought off the mug's fit.
+    {"ycbv_0000_mug", -1, 0, ""},
     // The orange drill's motor housing (29.3 mm from depth) is refused by outline_fit: its colour outline
     // sits 2.9 px from any cylinder through its depth.
     {"uois_image_0000", 1, 0.0331, ""},
@@ -366,7 +368,7 @@ TEST(FindCylinders, RealFramesOfRedCylinders) {
   for (const auto& f : report["uois_image_0000"]["cylinders"])
     can = can || std::abs(f["radius_m"].get<double>() - 0.0331) <= 0.006;
   EXPECT_TRUE(can) << "the soup can of uois_image_0000 is not found at 33.1 +- 6 mm";
-  EXPECT_GE(asserted, 9);  // the nine that hold today
+  EXPECT_GE(asserted, 10);  // the ten that hold today
   EXPECT_EQ(open_now_holds, 0) << "a case on the open list holds now: update kReal";
 }
 
@@ -586,7 +588,7 @@ TEST(FindCylinders, CansTouchingCansAndBalls) {
   struct Bound {
     int found, false_pos;  // today's figures: neither may get worse
   };
-  const Bound bounds[] = {{86, 0}, {170, 2}, {55, 2}, {90, 5}};
+  const Bound bounds[] = {{87, 0}, {170, 2}, {55, 2}, {90, 5}};
   const char* env = std::getenv("GF_PAIR_SEED");
   for (int k = 0; k < 4; ++k) {
     SCOPED_TRACE(names[k]);

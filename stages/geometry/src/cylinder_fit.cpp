@@ -745,9 +745,9 @@ bool refused_for_faces_or_share(const Cylinder& c) {
   return refused_for_share(c) || (!c.valid && c.reason.find("flat faces") != std::string::npos);
 }
 
-}  // namespace
-
-Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
+// fit_cylinder; with `off`, the faces are sought only among the points that cylinder does not explain (see
+// fit_cylinders_in_region).
+Cylinder fit_cylinder_faces(const Points& cloud, const CylinderConfig& cfg, const Cylinder* off) {
   Cylinder out = fit_one(cloud, cfg);
   if (cfg.max_faces <= 0 || !refused_for_faces_or_share(out)) return out;
   // Refused for flat faces or a low share: the region may hold a cylinder and the faces of a box of its
@@ -760,7 +760,21 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
   rest.xyz = cloud.xyz;
   rest.normals = cloud.normals;
   std::vector<Eigen::Vector4d> faces;  // outward normal (towards the points' normals), offset
+  // The largest plane left may be the cylinder's own tangent strip, which ends the search for faces: a
+  // strip is not a face. With `off`, that cylinder's points (aside) stay in the cloud but out of the search.
+  std::vector<char> aside;
+  if (off) {
+    const Model m{off->center, off->axis.normalized(), off->radius_m};
+    const Tester tester{cfg.distance_threshold_m, std::cos(cfg.normal_angle_deg * kPi / 180)};
+    double res;
+    aside.resize(rest.xyz.size());
+    for (std::size_t k = 0; k < rest.xyz.size(); ++k)
+      aside[k] = tester.test(m, rest.xyz[k], rest.normals[k], res);
+  }
+  Points kept;
   while (int(faces.size()) < cfg.max_faces) {
+    if (off) kept = points_where(rest, [&](std::size_t k) { return !aside[k]; });
+    const Points& search = off ? kept : rest;
     PlaneConfig pc;
     pc.distance_threshold_m = cfg.distance_threshold_m;
     pc.normal_angle_deg = cfg.face_normal_angle_deg;
@@ -769,18 +783,22 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
     pc.point_normal_hypotheses = true;
     pc.score_points = cfg.score_points;
     std::vector<std::size_t> inl;
-    const Plane pl = fit_plane(rest, pc, &inl);
+    const Plane pl = fit_plane(search, pc, &inl);
     if (!pl.valid || int(inl.size()) < cfg.min_points ||
-        normal_turn_across(rest, inl, pl) >= std::sin(face_angle))
+        normal_turn_across(search, inl, pl) >= std::sin(face_angle))
       break;
     Eigen::Vector3d mean_n = Eigen::Vector3d::Zero();
-    for (std::size_t k : inl) mean_n += rest.normals[k];
+    for (std::size_t k : inl) mean_n += search.normals[k];
     const double sign = mean_n.dot(pl.normal) < 0 ? -1 : 1;
     faces.emplace_back(sign * pl.normal.x(), sign * pl.normal.y(), sign * pl.normal.z(), sign * pl.d);
+    std::vector<char> kept_aside;
     rest = points_where(rest, [&](std::size_t k) {
-      return std::abs(pl.normal.dot(rest.xyz[k]) + pl.d) > cfg.distance_threshold_m ||
-             std::abs(pl.normal.dot(rest.normals[k])) < cos_take;  // not on the face
+      const bool keep = std::abs(pl.normal.dot(rest.xyz[k]) + pl.d) > cfg.distance_threshold_m ||
+                        std::abs(pl.normal.dot(rest.normals[k])) < cos_take;  // not on the face
+      if (keep && off) kept_aside.push_back(aside[k]);
+      return keep;
     });
+    if (off) aside = std::move(kept_aside);
   }
   if (faces.empty()) return out;
   const int n = int(faces.size());
@@ -833,6 +851,12 @@ Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
   return again;
 }
 
+}  // namespace
+
+Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
+  return fit_cylinder_faces(cloud, cfg, nullptr);
+}
+
 Cylinder fit_second_cylinder(const Points& cloud, const Cylinder& first, const CylinderConfig& cfg,
                              double min_share) {
   Cylinder out;
@@ -868,6 +892,16 @@ std::pair<Cylinder, Cylinder> fit_cylinders_in_region(const Points& cloud, const
   Cylinder none;
   none.candidates = int(cloud.xyz.size());
   none.reason = "no second cylinder: the first fit is refused";
+  // Nothing else explains the region, and the first fit passed the shape tests: the box's faces may each
+  // be smaller than the cylinder's tangent strip, where the search for faces stopped (a mug behind a red
+  // brick). Seek them again among the points that fit does not explain. Last, because a standing can's lid
+  // is a face too: two cans side by side are two cylinders, not one can and the other's lid.
+  auto faces_off_the_fit = [&]() -> std::pair<Cylinder, Cylinder> {
+    if (cfg.max_faces <= 0) return {first, none};
+    Cylinder dug = fit_cylinder_faces(cloud, cfg, &first);
+    if (!dug.valid) return {first, none};
+    return {dug, fit_second_cylinder(cloud, dug, cfg, min_second_share)};
+  };
   // Refused for its share alone (it passed the shape tests): two cans side by side may each hold less
   // than min_inlier_ratio of their region. What the first leaves is fitted; if that holds, and what this
   // second fit leaves holds too (the first, fitted again on its own points), and the two together explain
@@ -876,15 +910,15 @@ std::pair<Cylinder, Cylinder> fit_cylinders_in_region(const Points& cloud, const
   Cylinder model = first;
   model.valid = true;
   Cylinder second = fit_second_cylinder(cloud, model, cfg, min_second_share);
-  if (!second.valid) return {first, none};
+  if (!second.valid) return faces_off_the_fit();
   // Each must be what the other leaves: fitted on the points the second leaves, the first must hold (a
   // box's corner that passed the shape tests beside a can does not: fitted alone it is flat faces).
   Cylinder back = fit_second_cylinder(cloud, second, cfg, min_second_share);
-  if (!back.valid) return {first, none};
+  if (!back.valid) return faces_off_the_fit();
   const double n = double(std::max<std::size_t>(cloud.xyz.size(), 1));
   const double joint =
       (back.inlier_ratio * double(back.candidates) + second.inlier_ratio * double(second.candidates)) / n;
-  if (joint < cfg.min_inlier_ratio) return {first, none};
+  if (joint < cfg.min_inlier_ratio) return faces_off_the_fit();
   return {back, second};
 }
 

@@ -106,11 +106,13 @@ std::optional<cv::Point2d> find_limb(const View& vw, const Eigen::Vector3d& c, c
   return std::nullopt;
 }
 
+// The median (of an even count, the mean of the two middle values: of two limbs on a side, not the larger).
 double median(std::vector<double> v) {
   if (v.empty()) return 0;
   const auto mid = v.begin() + std::ptrdiff_t(v.size() / 2);
   std::nth_element(v.begin(), mid, v.end());
-  return *mid;
+  if (v.size() % 2) return *mid;
+  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
 }
 
 }  // namespace

@@ -115,8 +115,12 @@ Cylinder fit_second_cylinder(const Points& cloud, const Cylinder& first, const C
 // first is refused for its inlier share alone (two cans side by side may each hold less than
 // min_inlier_ratio), what it leaves is fitted too; if that holds, and what it leaves in turn holds (the
 // first, fitted again on its own points: a box's corner beside a can is then flat faces), and the two
-// together explain min_inlier_ratio of the region, both are returned. The second is valid = false with
-// the reason when there is none.
+// together explain min_inlier_ratio of the region, both are returned. When that does not hold either (and
+// max_faces > 0), the faces are sought again among the points the refused first fit does not explain, and
+// what they leave is fitted: the search for faces ends at the first plane whose normals turn, and that may
+// be the cylinder's own tangent strip while a box's second and third faces are each smaller than it (a mug
+// behind a red brick). This comes last because a standing can's lid is a face too. The second is
+// valid = false with the reason when there is none.
 std::pair<Cylinder, Cylinder> fit_cylinders_in_region(const Points& cloud, const CylinderConfig& cfg = {},
                                                       double min_second_share = 0.2);
 
