@@ -509,7 +509,9 @@ static Tally cans_touching_red_boxes(unsigned seed, bool print) {
 // second fit per region, 216 found, 7 false: a box's top and front beside a can fitted as a second
 // cylinder of 47 mm, its arc at min_arc_deg, its share mostly the top counted as a lid). Most cans
 // still missed are hidden behind their box but for a strip (the visible arc under min_arc_deg). With
-// outline_fit: 133 found, 3 false; on the 15 seeds, 219 found, 2 false. Open:
+// outline_fit: 133 found, 3 false; on the 15 seeds, 219 found, 2 false (3 measured again in session 14).
+// With a plane's normal turn sloped over its 5-95 % extent only (far points on the plane set it before):
+// 135 found, 3 false; on the 15 seeds 223, 3 false (221 before). Open:
 // nothing else may be reported as a cylinder; the bounds hold today's figures so that neither gets worse.
 // GF_TOUCH_SEED=n runs one other seed's 30 scenes, prints every refusal and writes each scene's overlay
 // to build/accuracy/touch/.
@@ -527,8 +529,8 @@ TEST(FindCylinders, CansTouchingRedBoxes) {
   }
   std::printf("cans touching red boxes: %d/%d found, %d false\n", found, required, false_pos);
   EXPECT_GE(required, 150);
-  EXPECT_GE(found, 133);    // 65 before faces were taken out, 129 before the gap-parted extent, 132 before
-  EXPECT_LE(false_pos, 3);  // outline_fit (4 before)
+  EXPECT_GE(found, 135);    // 65 before faces were taken out, 129 before the gap-parted extent, 132 before
+  EXPECT_LE(false_pos, 3);  // outline_fit (4 before), 133 before the trimmed normal turn
 }
 
 // Two red objects touching (1 mm apart) side by side, 30 scenes from random viewpoints per seed: two cans

@@ -415,9 +415,9 @@ TEST(CylinderFit, PclTableSceneMug) {
 // can's own tangent strip (a mug behind a red brick, ycbv_0000_mug): the search for faces meets the strip
 // before them. fit_cylinder stops there and refuses the region for its share; fit_cylinders_in_region,
 // with nothing else explaining the region, searches past the strip, takes the two faces out and finds the
-// can. Built point by point (1.5 mm grid, exact normals), so that the counts are known: can 2,479 points
-// (its strip within 15 deg: about 940), faces 1,608, 480 and 480, and 1,600 points of clutter with random
-// normals (edges, noise).
+// can. Built point by point (1.5 mm grid, exact normals), so that the counts are known: can 4,422 points
+// (its strip within 15 deg: 871), faces 1,608, about 650 and about 700, and 3,200 points of clutter with
+// random normals (edges, noise).
 TEST(CylinderFit, FacesSmallerThanTheCansStripAreFoundPastIt) {
   Points cloud;
   auto add = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& n) {
@@ -439,8 +439,12 @@ TEST(CylinderFit, FacesSmallerThanTheCansStripAreFoundPastIt) {
     for (double z = -0.05; z < -0.012; z += step) add({x, 0.08, z}, {0, -1, 0});  // its side
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(0, 1), g(-1, 1);
-  for (int i = 0; i < 3200; ++i)
+  // Half of the clutter lies behind the can, half where the planes of the can's tangent strips pass (a few
+  // of its points then lie on a strip's plane: they must not make the strip read as flat).
+  for (int i = 0; i < 1600; ++i) {
     add({-0.2 + 0.1 * u(rng), -0.05 + 0.1 * u(rng), -0.05 + 0.1 * u(rng)}, {g(rng), g(rng), g(rng)});
+    add({0.1 + 0.1 * u(rng), -0.2 + 0.1 * u(rng), -0.05 + 0.1 * u(rng)}, {g(rng), g(rng), g(rng)});
+  }
   std::printf("can %zu of %zu points\n", can, cloud.xyz.size());
   ASSERT_LT(double(can) / double(cloud.xyz.size()), 0.5);
   CylinderConfig cc;

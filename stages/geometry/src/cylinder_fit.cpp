@@ -692,7 +692,10 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
 // How far the normals of a plane's inliers turn across the patch, along either in-plane principal
 // direction d of their positions: |slope of n.d over p.d| x the patch's extent along d (its 5-95 % range),
 // the larger of the two. The tangent strip of a curved surface turns by its width / radius (2 sin(angle) for
-// the strip a normal-angle test of `angle` admits on a cylinder), a flat face by nothing but noise.
+// the strip a normal-angle test of `angle` admits on a cylinder), a flat face by nothing but noise. The
+// slope is fitted over the points inside that range only: a few far points that happen to lie on the plane
+// (another object's, with their own normals) would otherwise set it (13 such points made a can's strip of
+// 938 read as flat, 0.03 instead of 0.45).
 double normal_turn_across(const Points& cloud, const std::vector<std::size_t>& inl, const Plane& pl) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (std::size_t k : inl) mean += cloud.xyz[k];
@@ -706,23 +709,28 @@ double normal_turn_across(const Points& cloud, const std::vector<std::size_t>& i
   const Eigen::Matrix3d flat = (Eigen::Matrix3d::Identity() - n * n.transpose());
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(flat * cov * flat);
   double turn = 0;
-  std::vector<double> x(inl.size());
+  std::vector<double> x(inl.size()), sorted(inl.size());
   for (int e = 1; e <= 2; ++e) {  // the two in-plane directions (the smallest eigenvalue is the normal's)
     const Eigen::Vector3d d = eig.eigenvectors().col(e);
-    double sx = 0, sy = 0, sxx = 0, sxy = 0;
-    for (std::size_t i = 0; i < inl.size(); ++i) {
-      x[i] = (cloud.xyz[inl[i]] - mean).dot(d);
-      const double y = cloud.normals[inl[i]].dot(d);
-      sx += x[i], sy += y, sxx += x[i] * x[i], sxy += x[i] * y;
-    }
-    const double m = double(inl.size()), var = sxx - sx * sx / m;
-    if (var <= 0) continue;
-    const double slope = (sxy - sx * sy / m) / var;
-    const auto lo = x.begin() + std::ptrdiff_t(0.05 * m), hi = x.begin() + std::ptrdiff_t(0.95 * (m - 1));
-    std::nth_element(x.begin(), lo, x.end());
+    for (std::size_t i = 0; i < inl.size(); ++i) x[i] = (cloud.xyz[inl[i]] - mean).dot(d);
+    const double m = double(inl.size());
+    sorted = x;
+    const auto lo = sorted.begin() + std::ptrdiff_t(0.05 * m),
+               hi = sorted.begin() + std::ptrdiff_t(0.95 * (m - 1));
+    std::nth_element(sorted.begin(), lo, sorted.end());
     const double x_lo = *lo;
-    std::nth_element(x.begin(), hi, x.end());
-    turn = std::max(turn, std::abs(slope) * (*hi - x_lo));
+    std::nth_element(sorted.begin(), hi, sorted.end());
+    const double x_hi = *hi;
+    double sx = 0, sy = 0, sxx = 0, sxy = 0, k = 0;
+    for (std::size_t i = 0; i < inl.size(); ++i) {
+      if (x[i] < x_lo || x[i] > x_hi) continue;
+      const double y = cloud.normals[inl[i]].dot(d);
+      sx += x[i], sy += y, sxx += x[i] * x[i], sxy += x[i] * y, k += 1;
+    }
+    const double var = k > 1 ? sxx - sx * sx / k : 0;
+    if (var <= 0) continue;
+    const double slope = (sxy - sx * sy / k) / var;
+    turn = std::max(turn, std::abs(slope) * (x_hi - x_lo));
   }
   return turn;
 }
