@@ -463,6 +463,14 @@ TEST(CylinderFit, FacesSmallerThanTheCansStripAreFoundPastIt) {
   EXPECT_LE(first.center.head<2>().norm(), 0.001);
   EXPECT_LE(synth::axis_angle_deg(first.axis, Eigen::Vector3d::UnitZ()), 1.0);
   EXPECT_FALSE(second.valid);
+  // With one face at most, the search off the fit finds the brick's front again and no more: refused, and
+  // the reason says what that search left.
+  cc.max_faces = 1;
+  const Cylinder one = fit_cylinders_in_region(cloud, cc).first;
+  EXPECT_FALSE(one.valid);
+  EXPECT_NE(one.reason.find("; faces sought off that fit: with 1 flat face taken out: inlier share "),
+            std::string::npos)
+      << one.reason;
   // Without faces to take out, nothing changes: the region stays refused.
   cc.max_faces = 0;
   EXPECT_FALSE(fit_cylinders_in_region(cloud, cc).first.valid);

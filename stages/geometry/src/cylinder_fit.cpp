@@ -753,10 +753,10 @@ bool refused_for_faces_or_share(const Cylinder& c) {
   return refused_for_share(c) || (!c.valid && c.reason.find("flat faces") != std::string::npos);
 }
 
-// fit_cylinder; with `off`, the faces are sought only among the points that cylinder does not explain (see
-// fit_cylinders_in_region).
-Cylinder fit_cylinder_faces(const Points& cloud, const CylinderConfig& cfg, const Cylinder* off) {
-  Cylinder out = fit_one(cloud, cfg);
+// fit_cylinder after fit_one gave `out`; with `off`, the faces are sought only among the points that
+// cylinder does not explain (see fit_cylinders_in_region). A refusal's reason is out's, followed by what
+// the faces left.
+Cylinder with_faces_out(const Points& cloud, Cylinder out, const CylinderConfig& cfg, const Cylinder* off) {
   if (cfg.max_faces <= 0 || !refused_for_faces_or_share(out)) return out;
   // Refused for flat faces or a low share: the region may hold a cylinder and the faces of a box of its
   // colour (a can against a red box). Take out up to max_faces planes whose normals do not turn across them
@@ -862,7 +862,7 @@ Cylinder fit_cylinder_faces(const Points& cloud, const CylinderConfig& cfg, cons
 }  // namespace
 
 Cylinder fit_cylinder(const Points& cloud, const CylinderConfig& cfg) {
-  return fit_cylinder_faces(cloud, cfg, nullptr);
+  return with_faces_out(cloud, fit_one(cloud, cfg), cfg, nullptr);
 }
 
 Cylinder fit_second_cylinder(const Points& cloud, const Cylinder& first, const CylinderConfig& cfg,
@@ -895,7 +895,8 @@ Cylinder fit_second_cylinder(const Points& cloud, const Cylinder& first, const C
 
 std::pair<Cylinder, Cylinder> fit_cylinders_in_region(const Points& cloud, const CylinderConfig& cfg,
                                                       double min_second_share) {
-  Cylinder first = fit_cylinder(cloud, cfg);
+  const Cylinder plain = fit_one(cloud, cfg);
+  Cylinder first = with_faces_out(cloud, plain, cfg, nullptr);
   if (first.valid) return {first, fit_second_cylinder(cloud, first, cfg, min_second_share)};
   Cylinder none;
   none.candidates = int(cloud.xyz.size());
@@ -906,9 +907,12 @@ std::pair<Cylinder, Cylinder> fit_cylinders_in_region(const Points& cloud, const
   // is a face too: two cans side by side are two cylinders, not one can and the other's lid.
   auto faces_off_the_fit = [&]() -> std::pair<Cylinder, Cylinder> {
     if (cfg.max_faces <= 0) return {first, none};
-    Cylinder dug = fit_cylinder_faces(cloud, cfg, &first);
-    if (!dug.valid) return {first, none};
-    return {dug, fit_second_cylinder(cloud, dug, cfg, min_second_share)};
+    Cylinder dug = with_faces_out(cloud, plain, cfg, &first);
+    if (dug.valid) return {dug, fit_second_cylinder(cloud, dug, cfg, min_second_share)};
+    // dug's reason is plain's, then what the faces found off the fit left (nothing more: none found).
+    if (dug.reason.size() > plain.reason.size())
+      first.reason += "; faces sought off that fit: " + dug.reason.substr(plain.reason.size() + 2);
+    return {first, none};
   };
   // Refused for its share alone (it passed the shape tests): two cans side by side may each hold less
   // than min_inlier_ratio of their region. What the first leaves is fitted; if that holds, and what this

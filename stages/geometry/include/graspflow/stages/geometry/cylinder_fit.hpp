@@ -119,7 +119,8 @@ Cylinder fit_second_cylinder(const Points& cloud, const Cylinder& first, const C
 // max_faces > 0), the faces are sought again among the points the refused first fit does not explain, and
 // what they leave is fitted: the search for faces ends at the first plane whose normals turn, and that may
 // be the cylinder's own tangent strip while a box's second and third faces are each smaller than it (a mug
-// behind a red brick). This comes last because a standing can's lid is a face too. The second is
+// behind a red brick). This comes last because a standing can's lid is a face too; when it is refused as
+// well, the first's reason goes on with what it left ("; faces sought off that fit: ..."). The second is
 // valid = false with the reason when there is none.
 std::pair<Cylinder, Cylinder> fit_cylinders_in_region(const Points& cloud, const CylinderConfig& cfg = {},
                                                       double min_second_share = 0.2);
