@@ -769,20 +769,16 @@ Cylinder with_faces_out(const Points& cloud, Cylinder out, const CylinderConfig&
   rest.normals = cloud.normals;
   std::vector<Eigen::Vector4d> faces;  // outward normal (towards the points' normals), offset
   // The largest plane left may be the cylinder's own tangent strip, which ends the search for faces: a
-  // strip is not a face. With `off`, that cylinder's points (aside) stay in the cloud but out of the search.
-  std::vector<char> aside;
-  if (off) {
-    const Model m{off->center, off->axis.normalized(), off->radius_m};
-    const Tester tester{cfg.distance_threshold_m, std::cos(cfg.normal_angle_deg * kPi / 180)};
-    double res;
-    aside.resize(rest.xyz.size());
-    for (std::size_t k = 0; k < rest.xyz.size(); ++k)
-      aside[k] = tester.test(m, rest.xyz[k], rest.normals[k], res);
-  }
-  Points kept;
+  // strip is not a face. With `off`, that cylinder's inliers stay in the cloud but out of the search.
+  const Tester tester{cfg.distance_threshold_m, std::cos(cfg.normal_angle_deg * kPi / 180)};
+  const Model m_off = off ? Model{off->center, off->axis.normalized(), off->radius_m} : Model{};
+  Points off_fit;
   while (int(faces.size()) < cfg.max_faces) {
-    if (off) kept = points_where(rest, [&](std::size_t k) { return !aside[k]; });
-    const Points& search = off ? kept : rest;
+    double res;
+    if (off)
+      off_fit = points_where(
+          rest, [&](std::size_t k) { return !tester.test(m_off, rest.xyz[k], rest.normals[k], res); });
+    const Points& search = off ? off_fit : rest;
     PlaneConfig pc;
     pc.distance_threshold_m = cfg.distance_threshold_m;
     pc.normal_angle_deg = cfg.face_normal_angle_deg;
@@ -799,14 +795,10 @@ Cylinder with_faces_out(const Points& cloud, Cylinder out, const CylinderConfig&
     for (std::size_t k : inl) mean_n += search.normals[k];
     const double sign = mean_n.dot(pl.normal) < 0 ? -1 : 1;
     faces.emplace_back(sign * pl.normal.x(), sign * pl.normal.y(), sign * pl.normal.z(), sign * pl.d);
-    std::vector<char> kept_aside;
     rest = points_where(rest, [&](std::size_t k) {
-      const bool keep = std::abs(pl.normal.dot(rest.xyz[k]) + pl.d) > cfg.distance_threshold_m ||
-                        std::abs(pl.normal.dot(rest.normals[k])) < cos_take;  // not on the face
-      if (keep && off) kept_aside.push_back(aside[k]);
-      return keep;
+      return std::abs(pl.normal.dot(rest.xyz[k]) + pl.d) > cfg.distance_threshold_m ||
+             std::abs(pl.normal.dot(rest.normals[k])) < cos_take;  // not on the face
     });
-    if (off) aside = std::move(kept_aside);
   }
   if (faces.empty()) return out;
   const int n = int(faces.size());
@@ -906,7 +898,6 @@ std::pair<Cylinder, Cylinder> fit_cylinders_in_region(const Points& cloud, const
   // brick). Seek them again among the points that fit does not explain. Last, because a standing can's lid
   // is a face too: two cans side by side are two cylinders, not one can and the other's lid.
   auto faces_off_the_fit = [&]() -> std::pair<Cylinder, Cylinder> {
-    if (cfg.max_faces <= 0) return {first, none};
     Cylinder dug = with_faces_out(cloud, plain, cfg, &first);
     if (dug.valid) return {dug, fit_second_cylinder(cloud, dug, cfg, min_second_share)};
     // dug's reason is plain's, then what the faces found off the fit left (nothing more: none found).
