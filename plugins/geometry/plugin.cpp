@@ -1,5 +1,5 @@
 // Plugin `geometry`: 3D stages (back_project, centroid, masked_cloud, cylinder_ransac, plane_ransac,
-// plane_contour, cluster, depth_cut, tangent_faces, outline_fit). Algorithms in stages/geometry; one adapter
+// plane_contour, cluster, depth_cut, tangent_faces, outline_fit, depth_grow). Algorithms in stages/geometry; one adapter
 // file per stage here.
 #include "graspflow/core/plugin.hpp"
 
@@ -14,6 +14,7 @@ void register_cluster(Registry& r);
 void register_depth_cut(Registry& r);
 void register_tangent_faces(Registry& r);
 void register_outline_fit(Registry& r);
+void register_depth_grow(Registry& r);
 }  // namespace gf
 
 static void register_geometry(gf::Registry* r) {
@@ -27,6 +28,7 @@ static void register_geometry(gf::Registry* r) {
   gf::register_depth_cut(*r);
   gf::register_tangent_faces(*r);
   gf::register_outline_fit(*r);
+  gf::register_depth_grow(*r);
 }
 
 GF_PLUGIN("geometry", "0.1.0", register_geometry)

@@ -274,7 +274,8 @@ struct RealCase {
 };
 const RealCase kReal[] = {
     // The part-hidden can: 40.3 mm from its Xtion depth (flatter than the can; a 70-degree arc cannot
-    // tell), 33.6 mm (true 33.1) with its two limbs by outline_fit.
+    // tell), 33.6 mm (true 33.1) with its limbs by outline_fit; 34.1 mm with the axis from its whole wall
+    // (depth_grow: 2.8 -> 1.4 deg).
     {"ycbv_0050_soup", -1, 0, ""},
     {"ycbv_0001_chefcan", -1, 0, ""},  // the box's rounded edge (a 17.9 mm fit) refused by tangent_faces
     {"ycbv_0049_bowl", -1, 0, ""},
@@ -287,9 +288,10 @@ const RealCase kReal[] = {
     {"uois_image_0003", 1, 0.0331, "the soup can standing on another can is refused (inlier share 0.42)"},
     // Later frames of two of those videos, run once each by session 13 (the camera moved a little).
     {"ycbv_0000_mug_f15", -1, 0, ""},
-    {"ycbv_0050_soup_f10", -1, 0,
-     "the can's axis is fitted 8.9 deg off (radius 30.5 mm, axis line 3.8 mm): 70 degrees of it show, half "
-     "hidden by the mustard bottle"},
+    // The soup can half hidden by the mustard bottle, red on its upper half only: fitted to its red band
+    // alone, its axis was 8.9 deg off (70 degrees of it show); depth_grow refits it on its whole wall
+    // (the white half too): 2.6 deg, radius 32.9 mm (true 33.1).
+    {"ycbv_0050_soup_f10", -1, 0, ""},
     {"nv6dof_red_mug", 1, 0, ""},
     {"nv6dof_cylinder", 1, 0, ""},
     {"nv6dof_cheezit", 0, 0, ""},
@@ -368,7 +370,7 @@ TEST(FindCylinders, RealFramesOfRedCylinders) {
   for (const auto& f : report["uois_image_0000"]["cylinders"])
     can = can || std::abs(f["radius_m"].get<double>() - 0.0331) <= 0.006;
   EXPECT_TRUE(can) << "the soup can of uois_image_0000 is not found at 33.1 +- 6 mm";
-  EXPECT_GE(asserted, 10);  // the ten that hold today
+  EXPECT_GE(asserted, 11);  // the eleven that hold today
   EXPECT_EQ(open_now_holds, 0) << "a case on the open list holds now: update kReal";
 }
 
@@ -511,7 +513,8 @@ static Tally cans_touching_red_boxes(unsigned seed, bool print) {
 // still missed are hidden behind their box but for a strip (the visible arc under min_arc_deg). With
 // outline_fit: 133 found, 3 false; on the 15 seeds, 219 found, 2 false (3 measured again in session 14).
 // With a plane's normal turn sloped over its 5-95 % extent only (far points on the plane set it before):
-// 135 found, 3 false; on the 15 seeds 223, 3 false (221 before). Open:
+// 135 found, 3 false; on the 15 seeds 223, 3 false (221 before). With depth_grow (axis and radius from the
+// whole wall in depth): 136 found, 2 false; on the 15 seeds 223, 3 false. Open:
 // nothing else may be reported as a cylinder; the bounds hold today's figures so that neither gets worse.
 // GF_TOUCH_SEED=n runs one other seed's 30 scenes, prints every refusal and writes each scene's overlay
 // to build/accuracy/touch/.
@@ -529,8 +532,9 @@ TEST(FindCylinders, CansTouchingRedBoxes) {
   }
   std::printf("cans touching red boxes: %d/%d found, %d false\n", found, required, false_pos);
   EXPECT_GE(required, 150);
-  EXPECT_GE(found, 135);    // 65 before faces were taken out, 129 before the gap-parted extent, 132 before
-  EXPECT_LE(false_pos, 3);  // outline_fit (4 before), 133 before the trimmed normal turn
+  EXPECT_GE(found, 136);    // 65 before faces were taken out, 129 before the gap-parted extent, 132 before
+  EXPECT_LE(false_pos, 2);  // outline_fit (4 before), 133 before the trimmed normal turn, 135/3 before
+                            // depth_grow
 }
 
 // Two red objects touching (1 mm apart) side by side, 30 scenes from random viewpoints per seed: two cans

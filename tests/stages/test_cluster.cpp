@@ -172,8 +172,8 @@ TEST(Cluster, GeometryPluginContracts) {
   loader.add_search_path(GF_BINARY_DIR "/plugins");
   const LoadedPlugin& p = loader.load("geometry");
   const std::vector<std::string> expected = {
-      "back_project",  "centroid", "masked_cloud", "cylinder_ransac", "plane_ransac",
-      "plane_contour", "cluster",  "depth_cut",    "tangent_faces",   "outline_fit"};
+      "back_project", "centroid",  "masked_cloud",  "cylinder_ransac", "plane_ransac", "plane_contour",
+      "cluster",      "depth_cut", "tangent_faces", "outline_fit",     "depth_grow"};
   for (const auto& name : expected) {
     const StageEntry* e = reg.find(name);
     ASSERT_NE(e, nullptr) << name;

@@ -144,6 +144,15 @@ bool organized_normal(const cv::Mat& xyz, int u, int v, const NormalConfig& cfg,
   return normal_at(g, u, v, c, cfg, normal);
 }
 
+bool depth_normal(const cv::Mat& depth, const Camera& cam, int u, int v, const NormalConfig& cfg,
+                  Eigen::Vector3f& normal) {
+  require_type(depth, CV_32FC1, "depth image");
+  const DepthGrid g(depth, cam);
+  Eigen::Vector3f c;
+  if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows || !g.get(u, v, c)) return false;
+  return normal_at(g, u, v, c, cfg, normal);
+}
+
 Points masked_cloud(const cv::Mat& xyz, const cv::Mat& mask, const Eigen::Isometry3d& T_world_camera,
                     const CloudConfig& cfg) {
   require_type(xyz, CV_32FC3, "organized cloud");

@@ -29,6 +29,11 @@ struct NormalConfig {
 // towards the camera. False when the point or both neighbours along a direction are missing.
 bool organized_normal(const cv::Mat& xyz, int u, int v, const NormalConfig& cfg, Eigen::Vector3f& normal);
 
+// The same at pixel (u, v) of a depth image (CV_32FC1 metres, NaN or 0 = missing), back-projected on the
+// fly; normal_step_m applies.
+bool depth_normal(const cv::Mat& depth, const Camera& cam, int u, int v, const NormalConfig& cfg,
+                  Eigen::Vector3f& normal);
+
 struct CloudConfig {
   NormalConfig normals;
   int stride_px = 2;   // keep every stride-th pixel in u and v (1 = every pixel)
