@@ -13,15 +13,15 @@ class DepthGrowNode final : public Stage {
 
   static Contract contract() {
     Contract c{"depth_grow",
-               "Refit a cylinder (axis direction, axis point, radius, length) to every depth point on its "
-               "wall near it, not only its colour's: a can red on part of its label shows the rest of its "
-               "wall in depth. Unchanged when the wall is not this cylinder's alone (too few points, the "
-               "axis turning or the radius changing too far)."};
+               "Refit a cylinder's axis and radius to every depth point on its wall near it, not only its "
+               "colour's: a can red on part of its label shows the rest of its wall in depth. The band along "
+               "the axis (centre, length) stays the input's. Unchanged when the wall is not this cylinder's "
+               "alone (too few points, the axis turning or the radius changing too far)."};
     c.input("cylinder", "cylinder", "a fit (cylinder_ransac, tangent_faces), world frame");
     c.input("depth", "depth_image", "registered depth, metres, NaN = missing");
     c.input("camera", "camera", "intrinsics of the depth image");
     c.input("pose", "pose", "T_world_camera (absent: the camera frame is the world)", true);
-    c.output("cylinder", "cylinder", "the refit, or the input unchanged");
+    c.output("cylinder", "cylinder", "the refit (axis, radius, inliers, rms), or the input unchanged");
     c.param_double("gate_m", 0.004, 0.0005, 0.1, "m",
                    "a depth point this close to the surface (first round)");
     c.param_double("normal_angle_deg", 20, 1, 90, "deg", "... with its normal within this of the surface's");
