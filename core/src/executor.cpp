@@ -1,5 +1,6 @@
 #include "graspflow/core/executor.hpp"
 
+#include <tbb/concurrent_queue.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_pipeline.h>
@@ -588,31 +589,21 @@ RunSummary Graph::stream(const StreamOptions& options, const std::function<void(
   std::atomic<uint64_t> in_flight{0};
   uint64_t max_seen = 0;
 
-  // Frame states are recycled through a pool that owns them (nothing leaks when a stage throws). The free
-  // list is a vector under the pool's mutex: a tbb::concurrent_queue recycles its pages through libtbb's
-  // allocator, which Debian does not build with TSan, and TSan reported the queue's own page writes as a
-  // race with its pops (session 15, once in a fresh clone's make check).
+  // Frame states are recycled through a pool that owns them (nothing leaks when a stage throws).
   std::vector<std::unique_ptr<FrameState>> pool;
-  std::vector<FrameState*> free_frames;
+  tbb::concurrent_queue<FrameState*> free_frames;
   std::mutex pool_mu;
   auto acquire = [&]() -> FrameState* {
-    std::unique_lock<std::mutex> lock(pool_mu);
-    if (!free_frames.empty()) {
-      FrameState* f = free_frames.back();
-      free_frames.pop_back();
-      lock.unlock();
+    FrameState* f = nullptr;
+    if (free_frames.try_pop(f)) {
       GF_TSAN_ACQUIRE(f);
       for (auto& s : f->slots) s = Packet();
       f->dropped = false, f->dropped_by.clear(), f->reason.clear();
       return f;
     }
+    std::lock_guard<std::mutex> lock(pool_mu);
     pool.push_back(std::make_unique<FrameState>(g.new_frame()));
     return pool.back().get();
-  };
-  auto recycle = [&](FrameState* f) {
-    GF_TSAN_RELEASE(f);
-    std::lock_guard<std::mutex> lock(pool_mu);
-    free_frames.push_back(f);
   };
 
   // Produce one frame from the source; nullptr at the end of the stream.
@@ -632,7 +623,8 @@ RunSummary Graph::stream(const StreamOptions& options, const std::function<void(
       throw StageError(source.id, source.contract->name, ctx.timestamp_ns(), e.what());
     }
     if (!more) {
-      recycle(f);
+      GF_TSAN_RELEASE(f);
+      free_frames.push(f);
       return nullptr;
     }
     g.profiler.record(std::size_t(g.source), start, Profiler::Clock::now(), ctx.timestamp_ns());
@@ -649,7 +641,8 @@ RunSummary Graph::stream(const StreamOptions& options, const std::function<void(
   auto finish_frame = [&](FrameState* f) {
     Frame fr = g.to_frame(*f);
     for (auto& s : f->slots) s = Packet();
-    recycle(f);
+    GF_TSAN_RELEASE(f);
+    free_frames.push(f);
     --in_flight;
     if (Impl::any_output(fr)) {
       fr.index = delivered_index++;
