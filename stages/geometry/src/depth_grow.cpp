@@ -88,21 +88,9 @@ Cylinder grow_on_depth(const Cylinder& cylinder, const cv::Mat& depth, const Cam
   const int rounds = std::max(1, cfg.rounds);
   // The image box of the solid at its longest (every round's reach).
   const double reach_all = rounds * cfg.reach_m, r_box = in.r + cfg.gate_m;
-  const Eigen::Isometry3d T_inv = T_world_camera.inverse();
-  double u_lo = 1e9, v_lo = 1e9, u_hi = -1e9, v_hi = -1e9;
-  const Eigen::Vector3d b1 = in.a.unitOrthogonal(), b2 = in.a.cross(b1);
-  for (int s1 : {-1, 1})
-    for (int s2 : {-1, 1})
-      for (int s3 : {-1, 1}) {
-        const Eigen::Vector3d corner =
-            in.c + s1 * (half + reach_all) * in.a + s2 * r_box * b1 + s3 * r_box * b2;
-        const auto q = camera_to_pixel(T_inv * corner, cam);
-        if (!q) continue;
-        u_lo = std::min(u_lo, q->x), u_hi = std::max(u_hi, q->x);
-        v_lo = std::min(v_lo, q->y), v_hi = std::max(v_hi, q->y);
-      }
-  const cv::Rect box = cv::Rect(cv::Point(int(std::floor(u_lo)), int(std::floor(v_lo))),
-                                cv::Point(int(std::ceil(u_hi)) + 1, int(std::ceil(v_hi)) + 1)) &
+  const ImageBox ib = solid_image_box(in.c, in.a, half + reach_all, r_box, T_world_camera.inverse(), cam);
+  const cv::Rect box = cv::Rect(cv::Point(int(std::floor(ib.u_min)), int(std::floor(ib.v_min))),
+                                cv::Point(int(std::ceil(ib.u_max)) + 1, int(std::ceil(ib.v_max)) + 1)) &
                        cv::Rect(0, 0, depth.cols, depth.rows);
   if (box.area() <= 0) {
     rep.unchanged = "the cylinder lies off the image";

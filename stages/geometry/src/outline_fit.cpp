@@ -154,20 +154,8 @@ Cylinder refine_with_outline(const Cylinder& cylinder, const cv::Mat& mask, cons
   // own), within the fitted length less end_trim_m at either end, in the plane across the axis. The axis
   // point moves only across the axis, so a point's axial position does not change.
   // The image box of the solid of radius r around the axis through c, over the fitted length.
-  struct Box {
-    double u_min = 1e9, v_min = 1e9, u_max = -1e9, v_max = -1e9;
-  };
   auto image_box = [&](const Eigen::Vector3d& c, double r) {
-    Box b;
-    for (int s1 : {-1, 1})
-      for (int s2 : {-1, 1})
-        for (int s3 : {-1, 1}) {
-          const auto q = vw.project(c + s1 * half_len * a + s2 * r * u1 + s3 * r * u2);
-          if (!q) continue;
-          b.u_min = std::min(b.u_min, q->x), b.u_max = std::max(b.u_max, q->x);
-          b.v_min = std::min(b.v_min, q->y), b.v_max = std::max(b.v_max, q->y);
-        }
-    return b;
+    return solid_image_box(c, a, half_len, r, vw.T_inv, cam);
   };
   struct Candidate {
     Eigen::Vector2d q;
@@ -175,7 +163,7 @@ Cylinder refine_with_outline(const Cylinder& cylinder, const cv::Mat& mask, cons
   };
   std::vector<Candidate> candidates;
   {
-    const Box b = image_box(origin, 1.5 * cylinder.radius_m);
+    const ImageBox b = image_box(origin, 1.5 * cylinder.radius_m);
     const int u_lo = std::max(0, int(b.u_min) - 2), v_lo = std::max(0, int(b.v_min) - 2);
     const int u_hi = std::min(mask.cols - 1, int(b.u_max) + 2),
               v_hi = std::min(mask.rows - 1, int(b.v_max) + 2);
@@ -222,7 +210,7 @@ Cylinder refine_with_outline(const Cylinder& cylinder, const cv::Mat& mask, cons
     }
     // Depth points: those near the surface, inside the fit's projected box (not a neighbour's).
     pts.clear();
-    const Box b = image_box(c, r);
+    const ImageBox b = image_box(c, r);
     for (const Candidate& p : candidates)
       if (p.u >= b.u_min - 2 && p.u <= b.u_max + 2 && p.v >= b.v_min - 2 && p.v <= b.v_max + 2 &&
           std::abs((p.q - m.head<2>()).norm() - r) <= gate)

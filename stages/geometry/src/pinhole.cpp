@@ -60,6 +60,22 @@ cv::Mat blob_mask_roi(const Blob& blob, cv::Size size, cv::Rect& roi) {
   return blob_mask(local, roi.size());
 }
 
+ImageBox solid_image_box(const Eigen::Vector3d& c, const Eigen::Vector3d& a, double half_len, double r,
+                         const Eigen::Isometry3d& T_camera_world, const Camera& cam) {
+  const Eigen::Vector3d u1 = a.unitOrthogonal(), u2 = a.cross(u1);
+  ImageBox b;
+  for (int s1 : {-1, 1})
+    for (int s2 : {-1, 1})
+      for (int s3 : {-1, 1}) {
+        const auto q =
+            camera_to_pixel(T_camera_world * (c + s1 * half_len * a + s2 * r * u1 + s3 * r * u2), cam);
+        if (!q) continue;
+        b.u_min = std::min(b.u_min, q->x), b.u_max = std::max(b.u_max, q->x);
+        b.v_min = std::min(b.v_min, q->y), b.v_max = std::max(b.v_max, q->y);
+      }
+  return b;
+}
+
 double median_depth(const cv::Mat& depth, double u, double v, int window_px) {
   require_type(depth, CV_32FC1, "depth image");
   const int cu = int(std::lround(u)), cv_ = int(std::lround(v));

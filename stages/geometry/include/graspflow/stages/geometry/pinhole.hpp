@@ -5,7 +5,7 @@
 
 #include <optional>
 
-#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
 #include "graspflow/stages/types.hpp"
@@ -22,6 +22,15 @@ inline std::optional<cv::Point2d> camera_to_pixel(const Eigen::Vector3d& c, cons
   if (c.z() <= 1e-6) return std::nullopt;
   return cv::Point2d(cam.fx * c.x() / c.z() + cam.cx, cam.fy * c.y() / c.z() + cam.cy);
 }
+
+// The pixel box of the solid of radius r around the axis segment c +- half_len a (world frame), from the 8
+// corners of its bounding box across the axis that lie in front of the camera (T_camera_world maps world
+// points into the camera frame). u_min > u_max when none does.
+struct ImageBox {
+  double u_min = 1e9, v_min = 1e9, u_max = -1e9, v_max = -1e9;
+};
+ImageBox solid_image_box(const Eigen::Vector3d& c, const Eigen::Vector3d& a, double half_len, double r,
+                         const Eigen::Isometry3d& T_camera_world, const Camera& cam);
 
 // Organized camera-frame cloud of a depth image: CV_32FC3 (X, Y, Z) per pixel, NaN where depth is missing
 // (NaN, 0, negative or infinite). Throws std::invalid_argument when `depth` is not CV_32FC1.
