@@ -32,6 +32,20 @@ double sphere_range(const sim::Object& o, const Vector3d& C, const Vector3d& u) 
   return s > 0 ? s : kNone;
 }
 
+// Ellipsoid as the set |(p - c) x a|^2 / r^2 + ((p - c).a)^2 / h^2 <= 1, in the world frame: the quadratic
+// in s of the ray C + s u.
+double ellipsoid_range(const sim::Object& o, const Vector3d& C, const Vector3d& u) {
+  const Vector3d a = sim::object_axis(o), m = C - o.position;
+  const double r2 = o.radius * o.radius, h2 = 0.25 * o.length * o.length;
+  const double A = u.cross(a).squaredNorm() / r2 + u.dot(a) * u.dot(a) / h2;
+  const double B = 2 * (m.cross(a).dot(u.cross(a)) / r2 + m.dot(a) * u.dot(a) / h2);
+  const double Cq = m.cross(a).squaredNorm() / r2 + m.dot(a) * m.dot(a) / h2 - 1;
+  const double disc = B * B - 4 * A * Cq;
+  if (disc < 0) return kNone;
+  const double s = (-B - std::sqrt(disc)) / (2 * A);
+  return s > 0 ? s : kNone;
+}
+
 // Cylinder as the set |(p - c) x a| <= r, |(p - c).a| <= L/2: side by the cross-product quadratic, caps as
 // discs.
 double cylinder_range(const sim::Object& o, const Vector3d& C, const Vector3d& u) {
@@ -92,9 +106,10 @@ Expected expected_at(const sim::World& w, const Eigen::Isometry3d& T, int u, int
                     sim::shelf_id(int(k))});
   for (std::size_t i = 0; i < w.objects.size(); ++i) {
     const auto& o = w.objects[i];
-    double s = o.shape == sim::Shape::Sphere ? sphere_range(o, C, uw)
-               : o.shape == sim::Shape::Box  ? box_range(o.position, o.size, o.yaw_deg, C, uw)
-                                             : cylinder_range(o, C, uw);
+    double s = o.shape == sim::Shape::Sphere      ? sphere_range(o, C, uw)
+               : o.shape == sim::Shape::Box       ? box_range(o.position, o.size, o.yaw_deg, C, uw)
+               : o.shape == sim::Shape::Ellipsoid ? ellipsoid_range(o, C, uw)
+                                                  : cylinder_range(o, C, uw);
     hits.push_back({s, int(i)});
   }
   std::sort(hits.begin(), hits.end());
@@ -232,6 +247,48 @@ TEST(SimRender, SphereIsExact) {
   EXPECT_EQ(c.id_mismatch, 0);
   EXPECT_GT(c.of_interest, 3000);
   EXPECT_LT(c.max_err, 1e-4);
+}
+
+// Fruit: a lying ellipsoid drawn out along its yawed axis (a pepper) and a standing squashed one (an apple),
+// seen obliquely; depth and ids against the world-frame quadric, and the shading of the top of the apple
+// against that of a ball of its radius (the same normal there: straight up).
+TEST(SimRender, EllipsoidIsExact) {
+  sim::World w = base_world();
+  sim::Object pepper;
+  pepper.id = "pepper";
+  pepper.shape = sim::Shape::Ellipsoid;
+  pepper.radius = 0.035;
+  pepper.length = 0.16;
+  pepper.yaw_deg = 35;
+  pepper.position = {0.05, -0.08, 0.035};
+  sim::Object apple = pepper;
+  apple.id = "apple";
+  apple.standing = true;
+  apple.radius = 0.045;
+  apple.length = 0.07;
+  apple.position = {-0.1, 0.1, 0.035};
+  w.objects = {pepper, apple};
+  const Eigen::Isometry3d T = sim::camera_pose({0, 0, 0.8}, {5, 10, 0});
+  for (int id : {0, 1}) {
+    SCOPED_TRACE(w.objects[std::size_t(id)].id);
+    Check c = check_frame(w, T, id);
+    EXPECT_EQ(c.id_mismatch, 0);
+    EXPECT_GT(c.of_interest, 2000);
+    EXPECT_LT(c.max_err, 1e-4);
+  }
+  sim::Simulator s(w, 1);
+  const sim::Frame f = s.render_exact(T, 0);
+  sim::World wb = w;
+  wb.objects[1].shape = sim::Shape::Sphere;
+  wb.objects[1].position.z() = apple.position.z() + apple.length / 2 - apple.radius;  // the same top
+  sim::Simulator sb(wb, 1);
+  const sim::Frame fb = sb.render_exact(T, 0);
+  const auto uv = sim::project(s.camera(), T, apple.position + Eigen::Vector3d(0, 0, apple.length / 2));
+  ASSERT_TRUE(uv.has_value());
+  const int u = int(std::lround(uv->x)), v = int(std::lround(uv->y));
+  ASSERT_EQ(f.object_ids.at<int32_t>(v, u), 1);
+  for (int ch = 0; ch < 3; ++ch)
+    EXPECT_NEAR(f.rgb.at<cv::Vec3b>(v, u)[ch], fb.rgb.at<cv::Vec3b>(v, u)[ch], 2) << "channel " << ch;
 }
 
 TEST(SimRender, NearerSurfaceWinsAndGroundTruthHelpersAgree) {

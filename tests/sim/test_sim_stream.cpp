@@ -158,7 +158,7 @@ TEST(SimStream, BadWorldExitsOneWithThePointer) {
   std::string err;
   EXPECT_EQ(run("sim " + (dir / "bad.json").string() + " --out " + (dir / "out").string(), &err), 1);
   EXPECT_NE(err.find("bad.json:/camera/fx: expected a number, got a string"), std::string::npos) << err;
-  EXPECT_NE(err.find("bad.json:/objects/0/shape: `cone` is not one of: cylinder, box, sphere"),
+  EXPECT_NE(err.find("bad.json:/objects/0/shape: `cone` is not one of: cylinder, box, sphere, ellipsoid"),
             std::string::npos);
   EXPECT_FALSE(fs::exists(dir / "out"));
   EXPECT_EQ(run("sim /nonexistent.json --out " + (dir / "out").string(), &err), 1);

@@ -54,7 +54,9 @@ TEST(SimWorld, ParsesEveryKey) {
     "objects": [{"id": "c", "shape": "cylinder", "position": [0, 0, 0.1], "orientation": "standing", "radius": 0.05,
                  "length": 0.3, "yaw_deg": 10, "color": [0, 255, 0]},
                 {"id": "b", "shape": "box", "position": [1, 0, 0.05], "size": [0.1, 0.2, 0.1]},
-                {"id": "s", "shape": "sphere", "position": [2, 0, 0.05], "radius": 0.05}],
+                {"id": "s", "shape": "sphere", "position": [2, 0, 0.05], "radius": 0.05},
+                {"id": "e", "shape": "ellipsoid", "orientation": "standing", "position": [3, 0, 0.03],
+                 "radius": 0.04, "length": 0.06}],
     "drone": {"start": [0.5, 0.5, 0], "scan_altitude_m": 2.5, "scan_area": [0, 0, 4, 3]}
   })",
                                   "w.json");
@@ -69,12 +71,20 @@ TEST(SimWorld, ParsesEveryKey) {
   EXPECT_EQ(w.floor.color[2], 30);
   ASSERT_EQ(w.shelves.size(), 1u);
   EXPECT_EQ(w.shelves[0].yaw_deg, 90);
-  ASSERT_EQ(w.objects.size(), 3u);
+  ASSERT_EQ(w.objects.size(), 4u);
   EXPECT_TRUE(w.objects[0].standing);
   EXPECT_EQ(w.objects[0].length, 0.3);
   EXPECT_EQ(w.objects[1].shape, sim::Shape::Box);
   EXPECT_EQ(w.objects[1].size.y(), 0.2);
   EXPECT_EQ(w.objects[2].shape, sim::Shape::Sphere);
+  EXPECT_EQ(w.objects[3].shape, sim::Shape::Ellipsoid);
+  EXPECT_TRUE(w.objects[3].standing);
+  EXPECT_EQ(w.objects[3].length, 0.06);
+  EXPECT_EQ(sim::object_axis(w.objects[3]), Eigen::Vector3d::UnitZ());
+  const auto j = sim::objects_json(w);
+  EXPECT_EQ(j[3]["shape"], "ellipsoid");
+  EXPECT_EQ(j[3]["orientation"], "standing");
+  EXPECT_EQ(j[3]["length"], 0.06);
   EXPECT_EQ(w.drone.scan_area[3], 3);
   EXPECT_EQ(w.drone.scan_altitude_m, 2.5);
 }
@@ -108,7 +118,7 @@ TEST(SimWorld, WrongTypesAndRangesAreAllReported) {
   EXPECT_TRUE(has(p,
                   "w.json:/objects/1/length: unknown key `length`; valid keys: id, shape, color, position, "
                   "yaw_deg, radius"));
-  EXPECT_TRUE(has(p, "w.json:/objects/2/shape: `cone` is not one of: cylinder, box, sphere"));
+  EXPECT_TRUE(has(p, "w.json:/objects/2/shape: `cone` is not one of: cylinder, box, sphere, ellipsoid"));
   EXPECT_TRUE(has(p, "w.json:/objects/2: missing `id`"));
   EXPECT_TRUE(has(p, "w.json:/drone/scan_area: expected [xmin, ymin, xmax, ymax] with xmin < xmax"));
   EXPECT_EQ(p.size(), 12u) << ::testing::PrintToString(p);

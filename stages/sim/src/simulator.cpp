@@ -121,17 +121,18 @@ double KinectModel::quantize(double z) const {
 
 // One primitive in the camera frame, with what its intersection needs precomputed.
 struct Simulator::Prim {
-  enum Kind { Cylinder, Box, Sphere } kind = Box;
+  enum Kind { Cylinder, Box, Sphere, Ellipsoid } kind = Box;
   int32_t id = 0;
   Eigen::Vector3d color;               // 0-255, times intensity
   int u0 = 0, u1 = 0, v0 = 0, v1 = 0;  // image rectangle [u0, u1) x [v0, v1) the primitive may cover
   Eigen::Vector3d c;                   // centre
   Eigen::Vector3d o;  // ray origin relative to the centre (-c), in the camera frame (box: box frame)
-  Eigen::Vector3d a;  // cylinder axis
+  Eigen::Vector3d a;  // cylinder, ellipsoid axis
   Eigen::Matrix3d box_from_cam;  // box only
   Eigen::Vector3d half;          // box half extents
   double r = 0, h = 0;           // radius, half length
   double oa = 0, C = 0;          // cylinder: o.a, o.o - oa^2 - r^2; sphere: o.o - r^2
+  double s = 1;                  // ellipsoid: r / h, which scales the axial coordinate onto a sphere
 };
 
 Simulator::Simulator(World world, uint64_t seed) : world_(std::move(world)), seed_(seed) {
@@ -323,12 +324,13 @@ Frame Simulator::draw(const Eigen::Isometry3d& T, int64_t t_ns, bool need_cos) {
       p.C = p.o.squaredNorm() - p.r * p.r;
       place(p, o.position, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Constant(p.r));
     } else {
-      p.kind = Prim::Cylinder;
+      p.kind = o.shape == Shape::Ellipsoid ? Prim::Ellipsoid : Prim::Cylinder;
       const Eigen::Vector3d aw = object_axis(o);
       p.a = Rcw * aw;
       p.h = 0.5 * o.length;
       p.oa = p.o.dot(p.a);
       p.C = p.o.squaredNorm() - p.oa * p.oa - p.r * p.r;
+      p.s = p.h > 0 ? p.r / p.h : 1;
       Eigen::Matrix3d axes;
       axes.col(0) = aw;
       axes.col(1) = aw.unitOrthogonal();
@@ -410,6 +412,21 @@ Frame Simulator::draw(const Eigen::Isometry3d& T, int64_t t_ns, bool need_cos) {
     return true;
   };
 
+  // An ellipsoid of circular cross-section: scaling the axial coordinate by s = r / h makes it the sphere of
+  // radius r; the normal is the gradient of |w_perp|^2 / r^2 + (w.a)^2 / h^2.
+  auto hit_ellipsoid = [](const Prim& p, const Eigen::Vector3d& d, double& t, Eigen::Vector3d& n) {
+    const Eigen::Vector3d O = p.o + (p.s - 1) * p.oa * p.a, D = d + (p.s - 1) * d.dot(p.a) * p.a;
+    const double A = D.squaredNorm(), B = O.dot(D), disc = B * B - A * (O.squaredNorm() - p.r * p.r);
+    if (disc < 0 || A < 1e-14) return false;
+    const double t1 = (-B - std::sqrt(disc)) / A;
+    if (t1 <= kEps) return false;
+    t = t1;
+    const Eigen::Vector3d w = p.o + t * d;
+    const double wa = w.dot(p.a);
+    n = ((w - wa * p.a) / (p.r * p.r) + wa / (p.h * p.h) * p.a).normalized();
+    return true;
+  };
+
   auto raster = [&](const Prim& p, auto&& hit) {
     for (int v = p.v0; v < p.v1; ++v) {
       float* dp = f.depth.ptr<float>(v);
@@ -435,6 +452,7 @@ Frame Simulator::draw(const Eigen::Isometry3d& T, int64_t t_ns, bool need_cos) {
     if (p.kind == Prim::Cylinder) raster(p, hit_cylinder);
     if (p.kind == Prim::Box) raster(p, hit_box);
     if (p.kind == Prim::Sphere) raster(p, hit_sphere);
+    if (p.kind == Prim::Ellipsoid) raster(p, hit_ellipsoid);
   }
   return f;
 }

@@ -28,7 +28,10 @@ const char* to_string(JitterKind j) {
   return j == JitterKind::Gaussian ? "gaussian" : "uniform";
 }
 const char* to_string(Shape s) {
-  return s == Shape::Box ? "box" : s == Shape::Sphere ? "sphere" : "cylinder";
+  return s == Shape::Box         ? "box"
+         : s == Shape::Sphere    ? "sphere"
+         : s == Shape::Ellipsoid ? "ellipsoid"
+                                 : "cylinder";
 }
 
 namespace {
@@ -280,11 +283,12 @@ void read_object(Reader& r, const json& j, const std::string& p, Object& o) {
     r.object(j, p, {});
     return;
   }
-  int shape = r.choice(j, p, "shape", {"cylinder", "box", "sphere"});
-  if (!j.contains("shape")) r.problem(p, "missing `shape` (one of: cylinder, box, sphere)");
+  int shape = r.choice(j, p, "shape", {"cylinder", "box", "sphere", "ellipsoid"});
+  if (!j.contains("shape")) r.problem(p, "missing `shape` (one of: cylinder, box, sphere, ellipsoid)");
   std::vector<std::string> valid = common;
   if (shape >= 0) o.shape = Shape(shape);
-  if (shape < 0 || o.shape == Shape::Cylinder) valid.insert(valid.end(), {"orientation", "radius", "length"});
+  if (shape < 0 || o.shape == Shape::Cylinder || o.shape == Shape::Ellipsoid)
+    valid.insert(valid.end(), {"orientation", "radius", "length"});
   if (shape < 0 || o.shape == Shape::Box) valid.push_back("size");
   if (shape < 0 || o.shape == Shape::Sphere) valid.push_back("radius");
   r.object(j, p, valid);
@@ -300,9 +304,9 @@ void read_object(Reader& r, const json& j, const std::string& p, Object& o) {
   r.vec3(j, p, "position", o.position);
   r.color(j, p, o.color);
   r.number(j, p, "yaw_deg", o.yaw_deg, -360, 360);
-  if (o.shape == Shape::Cylinder || o.shape == Shape::Sphere)
-    r.number(j, p, "radius", o.radius, 0, 100, true);
-  if (o.shape == Shape::Cylinder) {
+  const bool axial = o.shape == Shape::Cylinder || o.shape == Shape::Ellipsoid;
+  if (axial || o.shape == Shape::Sphere) r.number(j, p, "radius", o.radius, 0, 100, true);
+  if (axial) {
     r.number(j, p, "length", o.length, 0, 100, true);
     if (int k = r.choice(j, p, "orientation", {"lying", "standing"}); k >= 0) o.standing = k == 1;
   }
@@ -397,7 +401,7 @@ World load_world(const std::string& path) {
 
 Eigen::Vector3d object_axis(const Object& o) {
   double y = o.yaw_deg * M_PI / 180.0;
-  if ((o.shape == Shape::Cylinder && o.standing) || o.shape == Shape::Sphere) return Eigen::Vector3d::UnitZ();
+  if ((o.shape != Shape::Box && o.standing) || o.shape == Shape::Sphere) return Eigen::Vector3d::UnitZ();
   return {std::cos(y), std::sin(y), 0.0};
 }
 
@@ -454,7 +458,7 @@ json objects_json(const World& w) {
            {"pose",
             {{"t", {o.position.x(), o.position.y(), o.position.z()}},
              {"q_xyzw", {q.x(), q.y(), q.z(), q.w()}}}}};
-    if (o.shape == Shape::Cylinder) {
+    if (o.shape == Shape::Cylinder || o.shape == Shape::Ellipsoid) {
       j["orientation"] = o.standing ? "standing" : "lying";
       j["radius"] = o.radius;
       j["length"] = o.length;
@@ -501,7 +505,7 @@ json world_json(const World& w) {
            {"color", o.color},
            {"position", v3(o.position)},
            {"yaw_deg", o.yaw_deg}};
-    if (o.shape == Shape::Cylinder) {
+    if (o.shape == Shape::Cylinder || o.shape == Shape::Ellipsoid) {
       e["orientation"] = o.standing ? "standing" : "lying";
       e["radius"] = o.radius;
       e["length"] = o.length;

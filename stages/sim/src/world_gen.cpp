@@ -105,6 +105,7 @@ Rect footprint(const Object& o) {
     case Shape::Sphere:
       return {o.position.head<2>(), {o.radius, o.radius}, 0};
     case Shape::Cylinder:
+    case Shape::Ellipsoid:
       break;
   }
   if (o.standing) return {o.position.head<2>(), {o.radius, o.radius}, 0};

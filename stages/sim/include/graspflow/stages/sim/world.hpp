@@ -11,9 +11,12 @@
 //            intensity (1: scales the whole image)
 //   floor    color ([140, 140, 140])
 //   shelves  [{center [x,y,z] (box centre), size [sx,sy,sz], yaw_deg (0), color ([170,150,120])}]
-//   objects  [{id, shape "cylinder"|"box"|"sphere", color ([200,30,30]), position [x,y,z] (centre),
-//             yaw_deg (0), and per shape: cylinder orientation "lying"|"standing" ("lying"), radius (0.04),
-//             length (0.20); box size ([0.1,0.1,0.1]); sphere radius (0.04)}]
+//   objects  [{id, shape "cylinder"|"box"|"sphere"|"ellipsoid", color ([200,30,30]), position [x,y,z]
+//             (centre), yaw_deg (0), and per shape: cylinder orientation "lying"|"standing" ("lying"), radius
+//             (0.04), length (0.20); box size ([0.1,0.1,0.1]); sphere radius (0.04); ellipsoid (a spheroid:
+//             fruit, a ball squashed or drawn out) the cylinder's three, its cross-section a circle of
+//             `radius` and `length` its extent along its axis (longer than 2 radius: a lemon, a pepper;
+//             shorter: an apple, a tomato)}]
 //   drone    start ([0,0,0]), scan_altitude_m (1.5), scan_area [xmin, ymin, xmax, ymax] ([-1,-1,1,1])
 // World frame: x, y on the floor (z = 0), z up, metres; colours RGB 0-255. A lying cylinder's axis is
 // horizontal at yaw_deg from +x; a standing one's is vertical. Rendering takes what is given: a lying
@@ -49,7 +52,7 @@ using Color = std::array<int, 3>;  // RGB 0-255
 
 enum class DepthNoise { None, Kinect };
 enum class JitterKind { Uniform, Gaussian };
-enum class Shape { Cylinder, Box, Sphere };
+enum class Shape { Cylinder, Box, Sphere, Ellipsoid };
 const char* to_string(DepthNoise n);
 const char* to_string(JitterKind j);
 const char* to_string(Shape s);
@@ -92,8 +95,8 @@ struct Object {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // centre
   bool standing = false;                               // cylinders: axis vertical
   double yaw_deg = 0;
-  double radius = 0.04;                 // cylinder, sphere (m)
-  double length = 0.20;                 // cylinder (m)
+  double radius = 0.04;                 // cylinder, sphere, ellipsoid (m)
+  double length = 0.20;                 // cylinder, ellipsoid: extent along the axis (m)
   Eigen::Vector3d size{0.1, 0.1, 0.1};  // box (m)
 };
 
@@ -121,8 +124,8 @@ World load_world(const std::string& path);
 nlohmann::json parse_json_text(const std::string& text, const std::string& file);
 
 // Ground truth of one object. Object frame: origin at the centre, rotated by yaw_deg about world z.
-// The axis: a lying cylinder's (cos yaw, sin yaw, 0); a standing cylinder's, a sphere's (0, 0, 1); a box's
-// own x axis.
+// The axis: a lying cylinder's or ellipsoid's (cos yaw, sin yaw, 0); a standing one's, a sphere's (0, 0, 1);
+// a box's own x axis.
 Eigen::Vector3d object_axis(const Object& o);
 Eigen::Isometry3d object_pose(const Object& o);  // T_world_object
 // Index of the object with this id in world.objects, or -1.
