@@ -47,6 +47,10 @@ class CylinderRansacNode final : public Stage {
         "the radius changing more than this along the axis: a bowl or a ball, not a cylinder (0 = no test)");
     c.param_double("sphere_ratio", 1.0, 0, 100, "",
                    "a sphere explaining >= this x the cylinder's points: refused as a sphere (0 = no test)");
+    c.param_double(
+        "profile_ratio", 1.15, 0, 100, "",
+        "a wall whose radius changes along the axis explaining >= this x the cylinder's points (lids "
+        "included): refused as curved along its axis, fruit (0 = no test)");
     c.param_int("max_faces", 0, 0, 8, "",
                 "after a flat-face, inlier-share or radius refusal, take out up to this many flat faces "
                 "(planes whose "
@@ -76,6 +80,7 @@ class CylinderRansacNode final : public Stage {
     cfg_.sphere_ratio = p.get_double("sphere_ratio");
     cfg_.min_normal_turn = p.get_double("min_normal_turn");
     cfg_.max_taper_m = p.get_double("max_taper_m");
+    cfg_.profile_ratio = p.get_double("profile_ratio");
     cfg_.max_faces = int(p.get_int("max_faces"));
     cfg_.face_normal_angle_deg = p.get_double("face_normal_angle_deg");
     max_cylinders_ = int(p.get_int("max_cylinders"));

@@ -636,6 +636,82 @@ TEST(FindCylinders, ASmallCanAmongThirtyRedBoxesIsACandidate) {
   EXPECT_LE(t.false_pos, 8);
 }
 
+// Red fruit around a red can: 30 scenes from random viewpoints with Kinect noise, each a can (standing or
+// lying, 25-45 mm) among five red spheroids apart from it and from each other: drawn out and lying on their
+// side (a pepper, a plum, a mango: length 2.3-3.6 radii), squashed and standing (an apple, a tomato: 1.4-1.85
+// radii), or drawn out and standing (a pear, an egg). A spheroid's cross-section is a circle, so a band of
+// it fits a cylinder; its radius changes along the axis. The can must be found and no fruit reported.
+// Measured (three seeds, 450 fruit): before cylinder_ransac compared a curved profile (`profile_ratio`)
+// 78/78 cans found and 39 fruit reported as cylinders (drawn-out ones lying or standing, squashed ones
+// standing: the sphere test refuses only what a sphere explains, the taper test sees the middle of the band);
+// with it 78/78 and 3 (squashed fruit seen at 1.3-1.5 m, 60-130 points, whose cylinder fit is 5 mm off the
+// radius: the profile about that axis gains little). The bound holds today's figure.
+// GF_FRUIT_SEED=n runs one other seed, prints every refusal and writes each scene's overlay to
+// build/accuracy/touch/.
+static Tally red_fruit_around_a_can(unsigned seed, bool print) {
+  gf::Graph g = gf::testing::load_graph("graphs/find_cylinders.json");
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(0, 1);
+  Tally t;
+  for (int i = 0; i < 30; ++i) {
+    gf::sim::World w;
+    w.camera.depth_jitter_ms = 0;
+    gf::sim::Object can = red_can("can", 0.025 + 0.02 * U(rng), 0.08 + 0.08 * U(rng), U(rng) < 0.5);
+    can.yaw_deg = 360 * U(rng);
+    can.position = {0, 0, can.standing ? can.length / 2 : can.radius};
+    w.objects.push_back(can);
+    std::vector<std::pair<Eigen::Vector2d, double>> placed{
+        {{0, 0}, 0.5 * std::max(can.length, 2 * can.radius)}};
+    while (w.objects.size() < 6) {
+      gf::sim::Object f;
+      f.id = "fruit" + std::to_string(w.objects.size());
+      f.shape = gf::sim::Shape::Ellipsoid;
+      f.color = {int(170 + 45 * U(rng)), int(15 + 25 * U(rng)), int(15 + 20 * U(rng))};
+      f.radius = 0.025 + 0.02 * U(rng);
+      const double kind = U(rng);
+      f.standing = kind >= 0.4;
+      f.length = f.radius * (kind < 0.4    ? 2.3 + 1.3 * U(rng)
+                             : kind < 0.75 ? 1.4 + 0.45 * U(rng)
+                                           : 2.3 + 0.9 * U(rng));
+      f.yaw_deg = 360 * U(rng);
+      const double extent = 0.5 * std::max(f.length, 2 * f.radius);
+      const double a = 2 * 3.14159265358979 * U(rng), d = 0.1 + 0.2 * U(rng);
+      const Eigen::Vector2d p(d * std::cos(a), d * std::sin(a));
+      bool clear = true;
+      for (const auto& [q, e] : placed) clear = clear && (p - q).norm() > extent + e + 0.02;
+      if (!clear) continue;
+      placed.push_back({p, extent});
+      f.position = {p.x(), p.y(), f.standing ? f.length / 2 : f.radius};
+      w.objects.push_back(f);
+      if (print)
+        std::printf("    fruit_seed%u_%d %s: %s r %.4f L/2r %.2f at (%.3f %.3f %.3f)\n", seed, i,
+                    f.id.c_str(), f.standing ? "standing" : "lying", f.radius, f.length / (2 * f.radius),
+                    f.position.x(), f.position.y(), f.position.z());
+    }
+    run_scene(g, w, 400 + unsigned(i), rng, "fruit_seed" + std::to_string(seed) + "_" + std::to_string(i),
+              print, t);
+  }
+  return t;
+}
+
+TEST(FindCylinders, RedFruitIsNotACylinder) {
+  if (const char* env = std::getenv("GF_FRUIT_SEED")) {
+    const Tally t = red_fruit_around_a_can(unsigned(std::atoi(env)), true);
+    std::printf("red fruit (seed %s): %d/%d cans found, %d false\n", env, t.found, t.required, t.false_pos);
+    return;
+  }
+  int found = 0, required = 0, false_pos = 0;
+  for (unsigned seed : {41u, 42u, 43u}) {
+    const Tally t = red_fruit_around_a_can(seed, false);
+    std::printf("red fruit (seed %u): %d/%d cans found, %d false\n", seed, t.found, t.required, t.false_pos);
+    found += t.found, required += t.required, false_pos += t.false_pos;
+  }
+  std::printf("red fruit around a can: %d/%d cans found, %d false\n", found, required, false_pos);
+  EXPECT_GE(required, 50);
+  EXPECT_GE(found, required);
+  EXPECT_LE(false_pos, 3);
+}
+
 // Two red objects touching (1 mm apart) side by side, 30 scenes from random viewpoints per seed: two cans
 // standing, two cans lying (parallel), a standing can and a red ball, a lying can and a ball. Each can in
 // full view must be found and the ball never reported. Measured (three seeds, 90 scenes each):
@@ -693,7 +769,7 @@ TEST(FindCylinders, CansTouchingCansAndBalls) {
   struct Bound {
     int found, false_pos;  // today's figures: neither may get worse
   };
-  const Bound bounds[] = {{87, 0}, {170, 2}, {55, 2}, {90, 5}};
+  const Bound bounds[] = {{87, 0}, {170, 2}, {55, 1}, {90, 5}};  // {55, 2} before the curved profile
   const char* env = std::getenv("GF_PAIR_SEED");
   for (int k = 0; k < 4; ++k) {
     SCOPED_TRACE(names[k]);

@@ -367,6 +367,50 @@ double radius_change_along_axis(const std::vector<double>& t, const std::vector<
   return rhi - rlo;
 }
 
+// A surface of revolution about a line (point c, unit direction a) whose radius changes along it: rho(t)^2 =
+// q0 + q1 t + q2 t^2 at axial position t (a spheroid, q2 < 0: fruit, a ball squashed or drawn out; a cone or
+// a hyperboloid otherwise; the cylinder is q = (r^2, 0, 0)). Inliers as Tester's: radial distance within thr
+// of the profile and the normal within the angle of the profile's normal, (rho_hat - rho'(t) a) for rho_hat
+// the point's radial direction.
+struct Profile {
+  Eigen::Vector3d q{0, 0, 0};
+  // The inliers among the points `among` of P (indices into P).
+  void inliers(const std::vector<Eigen::Vector3d>& P, const std::vector<Eigen::Vector3d>& N,
+               const std::vector<std::size_t>& among, const Eigen::Vector3d& c, const Eigen::Vector3d& a,
+               double thr, double cos_angle, std::vector<std::size_t>& out) const {
+    out.clear();
+    for (std::size_t k : among) {
+      const Eigen::Vector3d d = P[k] - c;
+      const double t = d.dot(a);
+      const Eigen::Vector3d radial = d - t * a;
+      const double rho = radial.norm(), r2 = q(0) + t * (q(1) + t * q(2));
+      if (r2 <= 0 || rho <= 0 || std::abs(rho - std::sqrt(r2)) > thr) continue;
+      // Gradient of rho^2 - (q0 + q1 t + q2 t^2): 2 rho (radial / rho) - (q1 + 2 q2 t) a.
+      const Eigen::Vector3d g = 2 * radial - (q(1) + 2 * q(2) * t) * a;
+      if (std::abs(N[k].dot(g)) < cos_angle * g.norm()) continue;
+      out.push_back(k);
+    }
+  }
+  // Least squares of rho^2 over t on the points `idx`; false when they do not fix three coefficients.
+  bool fit(const std::vector<Eigen::Vector3d>& P, const std::vector<std::size_t>& idx,
+           const Eigen::Vector3d& c, const Eigen::Vector3d& a) {
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d b = Eigen::Vector3d::Zero();
+    for (std::size_t k : idx) {
+      const Eigen::Vector3d d = P[k] - c;
+      const double t = d.dot(a);
+      const Eigen::Vector3d row(1, t, t * t);
+      A += row * row.transpose();
+      b += row * (d - t * a).squaredNorm();
+    }
+    if (idx.size() < 10) return false;
+    const Eigen::Vector3d x = A.ldlt().solve(b);
+    if (!x.allFinite()) return false;
+    q = x;
+    return true;
+  }
+};
+
 }  // namespace
 
 double axis_yaw_deg(const Eigen::Vector3d& axis) {
@@ -638,6 +682,29 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
   // The taper, on the outer wall only: axial position along the output axis and residual of each inlier
   // whose normal faces out of the axis (not the support under a lying can, nor a mug's inside). Measured
   // only where its verdict counts, after the tests before it.
+  // A wall that curls towards the axis (or away from it) past what the cylinder holds: fruit, a ball
+  // squashed or drawn out. On the scored sample, as the sphere test: the profile rho(t)^2 = q0 + q1 t + q2
+  // t^2 starts from the cylinder's inliers there and takes the points it explains, three rounds; it must
+  // explain profile_ratio x as many points as the cylinder with its lids does. On a can the curved profile
+  // finds nothing the straight one misses (its lids are flat), so it explains no more.
+  int cyl_prof = 0, prof_n = 0;
+  auto curls = [&] {
+    std::vector<std::size_t> idx;
+    for (std::size_t k : sample) {
+      double r;
+      if (tester.test(best, P[k], N[k], r))
+        idx.push_back(k), ++cyl_prof;
+      else
+        cyl_prof += on_lid(k);
+    }
+    Profile prof;
+    for (int round = 0; round < 3; ++round) {
+      if (!prof.fit(P, idx, best.c, a)) return false;
+      prof.inliers(P, N, sample, best.c, a, cfg.distance_threshold_m, tester.cos_angle, idx);
+    }
+    prof_n = int(idx.size());
+    return prof_n >= cfg.profile_ratio * double(cyl_prof);
+  };
   double taper = 0;
   auto tapers = [&] {
     std::vector<double> t_out, res_out;
@@ -669,6 +736,16 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
                   "%.2f x as fast as on a sphere of its radius: a sphere, not a cylinder",
                   pct(double(sph_sample) / double(sample.size())).c_str(),
                   pct(double(cyl_sample) / double(sample.size())).c_str(), tilt);
+    out.reason = buf;
+  } else if (cfg.profile_ratio > 0 && curls()) {
+    char buf[240];
+    std::snprintf(
+        buf, sizeof buf,
+        "a wall whose radius changes along the axis explains %s of the points, the cylinder with its "
+        "lids %s (>= %.2f x): curved along its axis (fruit, a squashed or drawn-out ball), not a "
+        "cylinder",
+        pct(double(prof_n) / double(sample.size())).c_str(),
+        pct(double(cyl_prof) / double(sample.size())).c_str(), cfg.profile_ratio);
     out.reason = buf;
   } else if (cfg.max_taper_m > 0 && tapers()) {
     char buf[200];

@@ -43,6 +43,14 @@
 //     a can, e.g. the red half of a label, is as well explained by a sphere but its normals do not tilt),
 //     or a fifth as fast where the sphere explains 1.2 x sphere_ratio x as many (a ball part-hidden by a
 //     can tilts 0.2-0.5; a can's label band at most 0.25, explained at most 1.05 x by a sphere);
+//   - curved along the axis (fruit: a spheroid, squashed like an apple or drawn out like a pepper, whose band
+//     fits a cylinder while no sphere explains it): a surface of revolution about the fit's axis with the
+//     profile rho(t)^2 = q0 + q1 t + q2 t^2, least squares from the cylinder's inliers and then on the points
+//     it explains (radius within distance_threshold_m, normal within normal_angle_deg of the profile's),
+//     three rounds over the whole region, explains at least profile_ratio x as many points as the cylinder
+//     with its lids. On a can it finds nothing the straight wall misses and its lids are flat: at most 1.05 x
+//     on the real soup cans of tests/data, 99 % of 895 simulated fits under 1.05 x (all under 1.15 but
+//     refused ones); 90 simulated fruit scenes 39 -> 3 reported. 0 turns the test off;
 //   - bowl: the radius changes along the axis by more than max_taper_m: the range, between the outer
 //     slices used, of a quadratic r(t) through the median radial residual of 10 slices along the axis
 //     (outer-wall inliers only, ends trimmed as for the refinement). A can's or a jar's wall is straight:
@@ -97,6 +105,7 @@ struct CylinderConfig {
   double sphere_ratio = 1.0;     // a sphere explaining >= this x the cylinder's share of points: a sphere
   double min_normal_turn = 0.5;  // normals turning slower than this x their positions: flat faces
   double max_taper_m = 0.003;    // the radius changing more than this along the axis: a bowl
+  double profile_ratio = 1.15;   // a curved profile explaining >= this x the cylinder's points: fruit
   int max_faces = 0;             // > 0: after a flat-face, share or radius refusal, take out this many faces
   double face_normal_angle_deg = 15;  // ... planes whose inliers' normals lie within this of the plane's
 };
