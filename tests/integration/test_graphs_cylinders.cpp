@@ -645,10 +645,13 @@ TEST(FindCylinders, ASmallCanAmongThirtyRedBoxesIsACandidate) {
 // 78/78 cans found and 39 fruit reported as cylinders (drawn-out ones lying or standing, squashed ones
 // standing: the sphere test refuses only what a sphere explains, the taper test sees the middle of the band);
 // with it 78/78 and 3 (squashed fruit seen at 1.3-1.5 m, 60-130 points, whose cylinder fit is 5 mm off the
-// radius: the profile about that axis gains little). The bound holds today's figure.
+// radius: the profile about that axis gains little). With one fruit standing 1 mm from the can (seeds
+// 51-53; GF_FRUIT_TOUCH=1 with GF_FRUIT_SEED=n): 72/76 cans found with and without the test (the four
+// missed are refused for other reasons), fruit reported 36 before, 4 with it. The bounds hold today's
+// figures.
 // GF_FRUIT_SEED=n runs one other seed, prints every refusal and writes each scene's overlay to
 // build/accuracy/touch/.
-static Tally red_fruit_around_a_can(unsigned seed, bool print) {
+static Tally red_fruit_around_a_can(unsigned seed, bool print, bool touching = false) {
   gf::Graph g = gf::testing::load_graph("graphs/find_cylinders.json");
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> U(0, 1);
@@ -669,16 +672,21 @@ static Tally red_fruit_around_a_can(unsigned seed, bool print) {
       f.color = {int(170 + 45 * U(rng)), int(15 + 25 * U(rng)), int(15 + 20 * U(rng))};
       f.radius = 0.025 + 0.02 * U(rng);
       const double kind = U(rng);
-      f.standing = kind >= 0.4;
+      const bool against = touching && w.objects.size() == 1;  // the first fruit touches the can
+      f.standing = kind >= 0.4 || against;
       f.length = f.radius * (kind < 0.4    ? 2.3 + 1.3 * U(rng)
                              : kind < 0.75 ? 1.4 + 0.45 * U(rng)
                                            : 2.3 + 0.9 * U(rng));
       f.yaw_deg = 360 * U(rng);
       const double extent = 0.5 * std::max(f.length, 2 * f.radius);
-      const double a = 2 * 3.14159265358979 * U(rng), d = 0.1 + 0.2 * U(rng);
+      double a = 2 * 3.14159265358979 * U(rng), d = 0.1 + 0.2 * U(rng);
+      if (against) {  // beside the can, 1 mm from it (across a lying can's axis)
+        d = can.radius + f.radius + 0.001;
+        if (!can.standing) a = (can.yaw_deg + (U(rng) < 0.5 ? 90 : -90)) * 3.14159265358979 / 180;
+      }
       const Eigen::Vector2d p(d * std::cos(a), d * std::sin(a));
       bool clear = true;
-      for (const auto& [q, e] : placed) clear = clear && (p - q).norm() > extent + e + 0.02;
+      for (const auto& [q, e] : placed) clear = clear && (against || (p - q).norm() > extent + e + 0.02);
       if (!clear) continue;
       placed.push_back({p, extent});
       f.position = {p.x(), p.y(), f.standing ? f.length / 2 : f.radius};
@@ -696,20 +704,32 @@ static Tally red_fruit_around_a_can(unsigned seed, bool print) {
 
 TEST(FindCylinders, RedFruitIsNotACylinder) {
   if (const char* env = std::getenv("GF_FRUIT_SEED")) {
-    const Tally t = red_fruit_around_a_can(unsigned(std::atoi(env)), true);
+    const Tally t = red_fruit_around_a_can(unsigned(std::atoi(env)), true, std::getenv("GF_FRUIT_TOUCH"));
     std::printf("red fruit (seed %s): %d/%d cans found, %d false\n", env, t.found, t.required, t.false_pos);
     return;
   }
-  int found = 0, required = 0, false_pos = 0;
-  for (unsigned seed : {41u, 42u, 43u}) {
-    const Tally t = red_fruit_around_a_can(seed, false);
-    std::printf("red fruit (seed %u): %d/%d cans found, %d false\n", seed, t.found, t.required, t.false_pos);
-    found += t.found, required += t.required, false_pos += t.false_pos;
+  struct Case {
+    const char* name;
+    bool touching;
+    unsigned seeds[3];
+    int found, false_pos;  // today's figures: neither may get worse
+  };
+  const Case cases[] = {{"red fruit around a can", false, {41, 42, 43}, 78, 3},
+                        {"red fruit around a can, one fruit touching it", true, {51, 52, 53}, 72, 4}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    int found = 0, required = 0, false_pos = 0;
+    for (unsigned seed : c.seeds) {
+      const Tally t = red_fruit_around_a_can(seed, false, c.touching);
+      std::printf("%s (seed %u): %d/%d cans found, %d false\n", c.name, seed, t.found, t.required,
+                  t.false_pos);
+      found += t.found, required += t.required, false_pos += t.false_pos;
+    }
+    std::printf("%s: %d/%d cans found, %d false\n", c.name, found, required, false_pos);
+    EXPECT_GE(required, 50);
+    EXPECT_GE(found, c.found);
+    EXPECT_LE(false_pos, c.false_pos);
   }
-  std::printf("red fruit around a can: %d/%d cans found, %d false\n", found, required, false_pos);
-  EXPECT_GE(required, 50);
-  EXPECT_GE(found, required);
-  EXPECT_LE(false_pos, 3);
 }
 
 // Two red objects touching (1 mm apart) side by side, 30 scenes from random viewpoints per seed: two cans
