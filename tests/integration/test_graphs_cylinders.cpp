@@ -702,6 +702,83 @@ static Tally red_fruit_around_a_can(unsigned seed, bool print, bool touching = f
   return t;
 }
 
+// A red jar: a cylindrical body, a rounded shoulder (the top half of a squashed spheroid of the body's
+// radius) and a gold cap on it, standing or lying, among a red box and a red ball, 30 scenes per seed from
+// random viewpoints. The body must be found: its shoulder is the same colour and curls in above it.
+// Measured (seeds 61-63, 70 jars in full view): 69 found and 1 false (a ball) without the curved-profile
+// test, 68 and 0 with it. The jar it refuses is seen from above, mostly shoulder: a curved profile explains
+// 71 % of the points, the cylinder with its lids 59 %. Open. (Requiring the band itself to be curved as
+// well, the quadratic's rms on the cylinder's inliers against the cylinder's, would keep that jar, 0.88,
+// but refused fruit measure 0.46-0.93 on it: not taken.) The bounds hold today's figures.
+static Tally red_jars(unsigned seed, bool print) {
+  gf::Graph g = gf::testing::load_graph("graphs/find_cylinders.json");
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(0, 1);
+  Tally t;
+  for (int i = 0; i < 30; ++i) {
+    gf::sim::World w;
+    w.camera.depth_jitter_ms = 0;
+    gf::sim::Object body = red_can("jar", 0.025 + 0.02 * U(rng), 0.07 + 0.08 * U(rng), U(rng) < 0.6);
+    body.yaw_deg = 360 * U(rng);
+    const double y = body.yaw_deg * 3.14159265358979 / 180;
+    const Eigen::Vector3d ax =
+        body.standing ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d(std::cos(y), std::sin(y), 0);
+    const Eigen::Vector3d base = body.standing ? Eigen::Vector3d(0, 0, 0)
+                                               : Eigen::Vector3d(0, 0, body.radius) - 0.5 * body.length * ax;
+    body.position = base + 0.5 * body.length * ax;
+    gf::sim::Object shoulder = body;
+    shoulder.id = "shoulder";
+    shoulder.shape = gf::sim::Shape::Ellipsoid;
+    const double rise = body.radius * (0.3 + 0.4 * U(rng));  // the shoulder's height above the body
+    shoulder.length = 2 * rise;
+    shoulder.position = base + (body.length - 0.001) * ax;  // its lower half inside the body
+    gf::sim::Object cap = shoulder;
+    cap.id = "cap";
+    cap.color = {200, 170, 60};
+    cap.radius = 0.6 * body.radius;
+    cap.length = 0.5 * body.radius;
+    cap.position = base + (body.length + 0.9 * rise) * ax;
+    gf::sim::Object box;
+    box.id = "box";
+    box.shape = gf::sim::Shape::Box;
+    box.color = {200, 25, 25};
+    box.size = {0.06 + 0.04 * U(rng), 0.06 + 0.04 * U(rng), 0.06 + 0.06 * U(rng)};
+    box.yaw_deg = 360 * U(rng);
+    const double a = 2 * 3.14159265358979 * U(rng);
+    box.position = {0.25 * std::cos(a), 0.25 * std::sin(a), box.size.z() / 2};
+    gf::sim::Object ball;
+    ball.id = "ball";
+    ball.shape = gf::sim::Shape::Sphere;
+    ball.color = {200, 30, 25};
+    ball.radius = 0.03 + 0.015 * U(rng);
+    ball.position = {-0.25 * std::cos(a), -0.25 * std::sin(a), ball.radius};
+    w.objects = {body, shoulder, cap, box, ball};
+    run_scene(g, w, 600 + unsigned(i), rng,
+              "jar_seed" + std::to_string(seed) + "_" + std::to_string(i) +
+                  (body.standing ? "_standing" : "_lying"),
+              print, t);
+  }
+  return t;
+}
+
+TEST(FindCylinders, RedJarsWithARoundedShoulder) {
+  if (const char* env = std::getenv("GF_JAR_SEED")) {
+    const Tally t = red_jars(unsigned(std::atoi(env)), true);
+    std::printf("red jars (seed %s): %d/%d found, %d false\n", env, t.found, t.required, t.false_pos);
+    return;
+  }
+  int found = 0, required = 0, false_pos = 0;
+  for (unsigned seed : {61u, 62u, 63u}) {
+    const Tally t = red_jars(seed, false);
+    std::printf("red jars (seed %u): %d/%d found, %d false\n", seed, t.found, t.required, t.false_pos);
+    found += t.found, required += t.required, false_pos += t.false_pos;
+  }
+  std::printf("red jars: %d/%d found, %d false\n", found, required, false_pos);
+  EXPECT_GE(required, 50);
+  EXPECT_GE(found, 68);
+  EXPECT_LE(false_pos, 0);
+}
+
 TEST(FindCylinders, RedFruitIsNotACylinder) {
   if (const char* env = std::getenv("GF_FRUIT_SEED")) {
     const Tally t = red_fruit_around_a_can(unsigned(std::atoi(env)), true, std::getenv("GF_FRUIT_TOUCH"));

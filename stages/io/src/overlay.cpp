@@ -33,13 +33,18 @@ std::string fmt(const char* f, double a, double b, double c) {
 }  // namespace
 
 std::string short_reason(const std::string& r) {
-  static const std::pair<const char*, const char*> keys[] = {
-      {"flat faces", "flat faces"},          {"sphere", "sphere"},
-      {"border", "cut by the border"},       {"radius_range_m", "radius"},
-      {"too few", "too few points"},         {"inlier share", "few inliers"},
-      {"same cylinder", "duplicate"},        {"no cylinder hypothesis", "no cylinder"},
-      {"radius changes", "tapers: a bowl"},  {"rounded edge", "box edge"},
-      {"colour outline", "outline vs depth"}};
+  static const std::pair<const char*, const char*> keys[] = {{"flat faces", "flat faces"},
+                                                             {"sphere", "sphere"},
+                                                             {"border", "cut by the border"},
+                                                             {"radius_range_m", "radius"},
+                                                             {"too few", "too few points"},
+                                                             {"inlier share", "few inliers"},
+                                                             {"same cylinder", "duplicate"},
+                                                             {"no cylinder hypothesis", "no cylinder"},
+                                                             {"curved along its axis", "curved: fruit"},
+                                                             {"radius changes", "tapers: a bowl"},
+                                                             {"rounded edge", "box edge"},
+                                                             {"colour outline", "outline vs depth"}};
   for (const auto& [k, v] : keys)
     if (r.find(k) != std::string::npos) return v;
   return r.size() > 24 ? r.substr(0, 24) + "..." : r;
