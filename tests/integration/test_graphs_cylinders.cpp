@@ -480,6 +480,28 @@ static gf::sim::Object red_can(const char* id, double radius, double length, boo
   return can;
 }
 
+// A suite of generated scenes over seeds. With the environment variable `env` set to n, seed n alone with
+// its refusals and overlays printed (true: the caller returns); else the seeds summed, each printed.
+template <class Run>
+static bool seed_from_env(const char* env, const char* name, Run run) {
+  const char* v = std::getenv(env);
+  if (!v) return false;
+  const Tally t = run(unsigned(std::atoi(v)), true);
+  std::printf("%s (seed %s): %d/%d found, %d false\n", name, v, t.found, t.required, t.false_pos);
+  return true;
+}
+template <class Run>
+static Tally over_seeds(std::initializer_list<unsigned> seeds, const char* name, Run run) {
+  Tally sum;
+  for (unsigned seed : seeds) {
+    const Tally t = run(seed, false);
+    std::printf("%s (seed %u): %d/%d found, %d false\n", name, seed, t.found, t.required, t.false_pos);
+    sum.found += t.found, sum.required += t.required, sum.false_pos += t.false_pos;
+  }
+  std::printf("%s: %d/%d found, %d false\n", name, sum.found, sum.required, sum.false_pos);
+  return sum;
+}
+
 // One simulated scene through find_cylinders from a random viewpoint, scored into `t`; with `print`, its
 // overlay (build/accuracy/touch/<name>.png) and every refusal (with `overlay`, the overlay alone), and with
 // GF_DUMP_DIR=dir also its frame as a TUM folder dir/<name> (camera.json, rgb, depth), to run `graspflow run
@@ -559,22 +581,13 @@ static Tally cans_touching_red_boxes(unsigned seed, bool print) {
 // GF_TOUCH_SEED=n runs one other seed's 30 scenes, prints every refusal and writes each scene's overlay
 // to build/accuracy/touch/.
 TEST(FindCylinders, CansTouchingRedBoxes) {
-  if (const char* env = std::getenv("GF_TOUCH_SEED")) {
-    const Tally t = cans_touching_red_boxes(unsigned(std::atoi(env)), true);
-    std::printf("touching (seed %s): %d/%d found, %d false\n", env, t.found, t.required, t.false_pos);
-    return;
-  }
-  int found = 0, required = 0, false_pos = 0;
-  for (unsigned seed : {31u, 4242u, 977u, 1u, 2u, 3u, 4u, 5u, 6u}) {
-    const Tally t = cans_touching_red_boxes(seed, false);
-    std::printf("touching (seed %u): %d/%d found, %d false\n", seed, t.found, t.required, t.false_pos);
-    found += t.found, required += t.required, false_pos += t.false_pos;
-  }
-  std::printf("cans touching red boxes: %d/%d found, %d false\n", found, required, false_pos);
-  EXPECT_GE(required, 150);
-  EXPECT_GE(found, 137);    // 65 before faces were taken out, 129 before the gap-parted extent, 132 before
-  EXPECT_LE(false_pos, 0);  // outline_fit (4 before), 133 before the trimmed normal turn, 135/3 before
-                            // depth_grow, 2 false before silhouette_check
+  if (seed_from_env("GF_TOUCH_SEED", "touching", cans_touching_red_boxes)) return;
+  const Tally t =
+      over_seeds({31, 4242, 977, 1, 2, 3, 4, 5, 6}, "cans touching red boxes", cans_touching_red_boxes);
+  EXPECT_GE(t.required, 150);
+  EXPECT_GE(t.found, 137);    // 65 before faces were taken out, 129 before the gap-parted extent, 132 before
+  EXPECT_LE(t.false_pos, 0);  // outline_fit (4 before), 133 before the trimmed normal turn, 135/3 before
+                              // depth_grow, 2 false before silhouette_check
 }
 
 // Every candidate is considered, however many red things a frame holds: 20 scenes of one small red can
@@ -762,50 +775,35 @@ static Tally red_jars(unsigned seed, bool print) {
 }
 
 TEST(FindCylinders, RedJarsWithARoundedShoulder) {
-  if (const char* env = std::getenv("GF_JAR_SEED")) {
-    const Tally t = red_jars(unsigned(std::atoi(env)), true);
-    std::printf("red jars (seed %s): %d/%d found, %d false\n", env, t.found, t.required, t.false_pos);
-    return;
-  }
-  int found = 0, required = 0, false_pos = 0;
-  for (unsigned seed : {61u, 62u, 63u}) {
-    const Tally t = red_jars(seed, false);
-    std::printf("red jars (seed %u): %d/%d found, %d false\n", seed, t.found, t.required, t.false_pos);
-    found += t.found, required += t.required, false_pos += t.false_pos;
-  }
-  std::printf("red jars: %d/%d found, %d false\n", found, required, false_pos);
-  EXPECT_GE(required, 50);
-  EXPECT_GE(found, 68);
-  EXPECT_LE(false_pos, 0);
+  if (seed_from_env("GF_JAR_SEED", "red jars", red_jars)) return;
+  const Tally t = over_seeds({61, 62, 63}, "red jars", red_jars);
+  EXPECT_GE(t.required, 50);
+  EXPECT_GE(t.found, 68);
+  EXPECT_LE(t.false_pos, 0);
 }
 
 TEST(FindCylinders, RedFruitIsNotACylinder) {
-  if (const char* env = std::getenv("GF_FRUIT_SEED")) {
-    const Tally t = red_fruit_around_a_can(unsigned(std::atoi(env)), true, std::getenv("GF_FRUIT_TOUCH"));
-    std::printf("red fruit (seed %s): %d/%d cans found, %d false\n", env, t.found, t.required, t.false_pos);
+  const bool touch_env = std::getenv("GF_FRUIT_TOUCH") != nullptr;
+  if (seed_from_env("GF_FRUIT_SEED", "red fruit", [&](unsigned seed, bool print) {
+        return red_fruit_around_a_can(seed, print, touch_env);
+      }))
     return;
-  }
   struct Case {
     const char* name;
     bool touching;
-    unsigned seeds[3];
+    std::initializer_list<unsigned> seeds;
     int found, false_pos;  // today's figures: neither may get worse
   };
   const Case cases[] = {{"red fruit around a can", false, {41, 42, 43}, 78, 3},
                         {"red fruit around a can, one fruit touching it", true, {51, 52, 53}, 72, 4}};
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
-    int found = 0, required = 0, false_pos = 0;
-    for (unsigned seed : c.seeds) {
-      const Tally t = red_fruit_around_a_can(seed, false, c.touching);
-      std::printf("%s (seed %u): %d/%d cans found, %d false\n", c.name, seed, t.found, t.required,
-                  t.false_pos);
-      found += t.found, required += t.required, false_pos += t.false_pos;
-    }
-    std::printf("%s: %d/%d cans found, %d false\n", c.name, found, required, false_pos);
-    EXPECT_GE(required, 50);
-    EXPECT_GE(found, c.found);
-    EXPECT_LE(false_pos, c.false_pos);
+    const Tally t = over_seeds(c.seeds, c.name, [&](unsigned seed, bool print) {
+      return red_fruit_around_a_can(seed, print, c.touching);
+    });
+    EXPECT_GE(t.required, 50);
+    EXPECT_GE(t.found, c.found);
+    EXPECT_LE(t.false_pos, c.false_pos);
   }
 }
 
