@@ -480,6 +480,19 @@ static gf::sim::Object red_can(const char* id, double radius, double length, boo
   return can;
 }
 
+// A red box resting on the floor at `xy`.
+static gf::sim::Object red_box(const std::string& id, const Eigen::Vector3d& size, double yaw_deg,
+                               const Eigen::Vector2d& xy) {
+  gf::sim::Object box;
+  box.id = id;
+  box.shape = gf::sim::Shape::Box;
+  box.color = {200, 25, 25};
+  box.size = size;
+  box.yaw_deg = yaw_deg;
+  box.position = {xy.x(), xy.y(), size.z() / 2};
+  return box;
+}
+
 // A suite of generated scenes over seeds. With the environment variable `env` set to n, seed n alone with
 // its refusals and overlays printed (true: the caller returns); else the seeds summed, each printed.
 template <class Run>
@@ -538,13 +551,8 @@ static Tally cans_touching_red_boxes(unsigned seed, bool print) {
   for (int i = 0; i < 30; ++i) {
     gf::sim::World w;
     w.camera.depth_jitter_ms = 0;
-    gf::sim::Object box;
-    box.id = "box";
-    box.shape = gf::sim::Shape::Box;
-    box.color = {200, 25, 25};
-    box.size = {side(rng), side(rng), side(rng) * 1.5};
-    box.yaw_deg = yaw(rng);
-    box.position = {0, 0, box.size.z() / 2};
+    const Eigen::Vector3d size{side(rng), side(rng), side(rng) * 1.5};  // braces: drawn in this order
+    const gf::sim::Object box = red_box("box", size, yaw(rng), {0, 0});
     const double radius = rad(rng), length = len(rng);
     gf::sim::Object can = red_can("can", radius, length, coin(rng) < 0.6);
     const double y = box.yaw_deg * 3.14159265358979 / 180;
@@ -623,14 +631,8 @@ TEST(FindCylinders, ASmallCanAmongThirtyRedBoxesIsACandidate) {
       for (const auto& q : placed) clear = clear && (p - q).norm() > 0.14;
       if (!clear) continue;
       placed.push_back(p);
-      gf::sim::Object box;
-      box.id = "box" + std::to_string(placed.size());
-      box.shape = gf::sim::Shape::Box;
-      box.color = {200, 25, 25};
-      box.size = {0.05 + 0.04 * U(rng), 0.05 + 0.04 * U(rng), 0.05 + 0.04 * U(rng)};
-      box.yaw_deg = 360 * U(rng);
-      box.position = {p.x(), p.y(), box.size.z() / 2};
-      w.objects.push_back(box);
+      const Eigen::Vector3d size{0.05 + 0.04 * U(rng), 0.05 + 0.04 * U(rng), 0.05 + 0.04 * U(rng)};
+      w.objects.push_back(red_box("box" + std::to_string(placed.size()), size, 360 * U(rng), p));
     }
     const gf::Frame out =
         run_scene(g, w, 900 + unsigned(i), rng, "many_boxes_" + std::to_string(i), false, t, true);
@@ -751,14 +753,9 @@ static Tally red_jars(unsigned seed, bool print) {
     cap.radius = 0.6 * body.radius;
     cap.length = 0.5 * body.radius;
     cap.position = base + (body.length + 0.9 * rise) * ax;
-    gf::sim::Object box;
-    box.id = "box";
-    box.shape = gf::sim::Shape::Box;
-    box.color = {200, 25, 25};
-    box.size = {0.06 + 0.04 * U(rng), 0.06 + 0.04 * U(rng), 0.06 + 0.06 * U(rng)};
-    box.yaw_deg = 360 * U(rng);
-    const double a = 2 * 3.14159265358979 * U(rng);
-    box.position = {0.25 * std::cos(a), 0.25 * std::sin(a), box.size.z() / 2};
+    const Eigen::Vector3d size{0.06 + 0.04 * U(rng), 0.06 + 0.04 * U(rng), 0.06 + 0.06 * U(rng)};
+    const double box_yaw = 360 * U(rng), a = 2 * 3.14159265358979 * U(rng);
+    const gf::sim::Object box = red_box("box", size, box_yaw, {0.25 * std::cos(a), 0.25 * std::sin(a)});
     gf::sim::Object ball;
     ball.id = "ball";
     ball.shape = gf::sim::Shape::Sphere;
