@@ -118,7 +118,8 @@ GF_REGISTER_PORT_TYPE(Cylinder, "cylinder", "fitted cylinder: axis, radius, leng
                                                 {"rms_m", c.rms_m},
                                                 {"inlier_ratio", c.inlier_ratio},
                                                 {"arc_deg", c.arc_deg},
-                                                {"radius_sigma_m", c.radius_sigma_m}},
+                                                {"radius_sigma_m", c.radius_sigma_m},
+                                                {"sphere_band_m", c.sphere_band_m}},
                                            c.reason);
                       });
 GF_REGISTER_PORT_TYPE(Plane, "plane", "support plane n.x + d = 0 in the world frame", [](const Plane& p) {

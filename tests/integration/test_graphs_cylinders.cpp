@@ -660,10 +660,11 @@ TEST(FindCylinders, ASmallCanAmongThirtyRedBoxesIsACandidate) {
 // 78/78 cans found and 39 fruit reported as cylinders (drawn-out ones lying or standing, squashed ones
 // standing: the sphere test refuses only what a sphere explains, the taper test sees the middle of the band);
 // with it 78/78 and 3 (squashed fruit seen at 1.3-1.5 m, 60-130 points, whose cylinder fit is 5 mm off the
-// radius: the profile about that axis gains little). With one fruit standing 1 mm from the can (seeds
-// 51-53; GF_FRUIT_TOUCH=1 with GF_FRUIT_SEED=n): 72/76 cans found with and without the test (the four
-// missed are refused for other reasons), fruit reported 36 before, 4 with it. The bounds hold today's
-// figures.
+// radius: the profile about that axis gains little); with the short band that a sphere explains as well
+// refused by depth_grow unless its wall goes on in depth (Cylinder::sphere_band_m), 0. With one fruit
+// standing 1 mm from the can (seeds 51-53; GF_FRUIT_TOUCH=1 with GF_FRUIT_SEED=n): 72/76 cans found with
+// and without either test (the four missed are refused for other reasons), fruit reported 36 before, 4
+// with the profile, 2 with both. The bounds hold today's figures.
 // GF_FRUIT_SEED=n runs one other seed, prints every refusal and writes each scene's overlay to
 // build/accuracy/touch/.
 static Tally red_fruit_around_a_can(unsigned seed, bool print, bool touching = false) {
@@ -791,8 +792,8 @@ TEST(FindCylinders, RedFruitIsNotACylinder) {
     std::initializer_list<unsigned> seeds;
     int found, false_pos;  // today's figures: neither may get worse
   };
-  const Case cases[] = {{"red fruit around a can", false, {41, 42, 43}, 78, 3},
-                        {"red fruit around a can, one fruit touching it", true, {51, 52, 53}, 72, 4}};
+  const Case cases[] = {{"red fruit around a can", false, {41, 42, 43}, 78, 0},
+                        {"red fruit around a can, one fruit touching it", true, {51, 52, 53}, 72, 2}};
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
     const Tally t = over_seeds(c.seeds, c.name, [&](unsigned seed, bool print) {
@@ -815,7 +816,10 @@ TEST(FindCylinders, RedFruitIsNotACylinder) {
 //     of 180 scenes while the sphere test needed the normals to tilt at least half as fast as on a sphere
 //     (a part-hidden ball's tilt measures 0.2-0.5); with a sphere that explains 1.2 x the cylinder's points
 //     0.2 suffices: 7 of 180 (can label bands: sphere/cylinder at most 1.05 on 30 simulated, 1.04 on the
-//     real uois soup can). Open: the 7.
+//     real uois soup can). With a band shorter than a sphere can be told from (the longest a sphere of 1.4
+//     radii holds within the distance threshold) that a sphere explains as well refused by depth_grow
+//     unless the wall goes on in depth past it (a can's label band; a ball curls away): 0 of 180, the
+//     cans unchanged; on seeds 21-24, 777, 4040 and 55555 14 -> 5 false, no can lost.
 // GF_PAIR_SEED=n runs one other seed, prints every refusal and writes each scene's overlay to
 // build/accuracy/touch/.
 enum class Pair { StandingCans, LyingCans, StandingCanAndBall, LyingCanAndBall };
@@ -861,7 +865,7 @@ TEST(FindCylinders, CansTouchingCansAndBalls) {
   struct Bound {
     int found, false_pos;  // today's figures: neither may get worse
   };
-  const Bound bounds[] = {{87, 0}, {170, 2}, {55, 1}, {90, 5}};  // {55, 2} before the curved profile
+  const Bound bounds[] = {{87, 0}, {170, 2}, {55, 0}, {90, 0}};  // balls {2, 5} before session 17
   const char* env = std::getenv("GF_PAIR_SEED");
   for (int k = 0; k < 4; ++k) {
     SCOPED_TRACE(names[k]);

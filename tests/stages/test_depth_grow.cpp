@@ -155,3 +155,54 @@ TEST(DepthGrow, NothingToGrowOnLeavesTheFitUnchanged) {
   EXPECT_NEAR(out.radius_m, c.radius, 0.0002);
   EXPECT_THROW(grow_on_depth(fit, cv::Mat(r.depth.size(), CV_8UC1), cam, T), std::invalid_argument);
 }
+
+// A band too short to tell from a sphere, which a sphere explains as well (Cylinder::sphere_band_m, set
+// by cylinder_ransac): a can's wall goes on in depth past it, so it stays; a ball's surface curls away from
+// it, so it is refused. Unmarked, the ball's band passes as it did before the mark. 30 random cans and
+// balls of 25-45 mm, noisy depth, bands 0.8 x the longest a sphere of 1.4 radii holds within 6 mm.
+TEST(DepthGrow, AShortBandIsACylinderOnlyWhereItsWallGoesOnInDepth) {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> U(0, 1);
+  const Camera cam;
+  int cans_kept = 0, balls_refused = 0, balls_unmarked_kept = 0;
+  for (int i = 0; i < 30; ++i) {
+    const double radius = 0.025 + 0.02 * U(rng), length = 0.09 + 0.06 * U(rng);
+    const double band = 2 * std::sqrt(2 * 1.4 * radius * 0.006);
+    synth::Scene s;
+    const synth::Cyl c{{0, 0, length / 2}, Eigen::Vector3d::UnitZ(), radius, length};
+    s.cylinders.push_back(c);
+    const Eigen::Isometry3d T =
+        synth::camera_at(c.center, 0.6 + 0.5 * U(rng), 2 * synth::kPi * U(rng), 0.3 + 0.6 * U(rng));
+    synth::Render r = synth::render(s, cam, T);
+    synth::add_noise(r.depth, -1, 500 + unsigned(i));
+    Cylinder fit = synth::fit_of(c);  // the can's top 0.8 x band: a short red band of its label
+    fit.length_m = 0.8 * band;
+    fit.center = c.center + (0.5 * length - 0.4 * band) * c.axis;
+    fit.sphere_band_m = band;
+    GrowReport rep;
+    const Cylinder out = grow_on_depth(fit, r.depth, cam, T, {}, &rep);
+    cans_kept += out.valid;
+    if (!out.valid) std::printf("  can %d refused: %s\n", i, out.reason.c_str());
+
+    synth::Scene b;
+    const synth::Sphere ball{{0, 0, radius}, radius};
+    b.spheres.push_back(ball);
+    const Eigen::Isometry3d Tb =
+        synth::camera_at(ball.center, 0.6 + 0.5 * U(rng), 2 * synth::kPi * U(rng), 0.3 + 0.6 * U(rng));
+    synth::Render rb = synth::render(b, cam, Tb);
+    synth::add_noise(rb.depth, -1, 700 + unsigned(i));
+    Cylinder cap = fit;  // a cylinder through the ball's centre across the view: its band a great circle's
+    cap.axis = Tb.linear().col(0);
+    cap.center = ball.center;
+    const Cylinder refused = grow_on_depth(cap, rb.depth, cam, Tb);
+    balls_refused += !refused.valid && refused.reason.find("a ball's cap") != std::string::npos;
+    if (refused.valid) std::printf("  ball %d kept\n", i);
+    cap.sphere_band_m = 0;
+    balls_unmarked_kept += grow_on_depth(cap, rb.depth, cam, Tb).valid;
+  }
+  std::printf("short bands: %d/30 cans kept, %d/30 balls refused, %d/30 unmarked balls kept\n", cans_kept,
+              balls_refused, balls_unmarked_kept);
+  EXPECT_EQ(cans_kept, 30);
+  EXPECT_EQ(balls_refused, 30);
+  EXPECT_EQ(balls_unmarked_kept, 30);
+}

@@ -652,6 +652,10 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
   // (its radius near the cylinder's: a sphere that fits the circumference). Run only where its verdict
   // counts: after the flat-face tests, where the normals tilt (the random draws it takes come last).
   int cyl_sample = 0, sph_sample = 0;
+  // The longest band of the cylinder that a sphere of the radii tried (up to 1.4 r) holds within the
+  // distance threshold: the sphere leaves it by R - sqrt(R^2 - h^2) ~ h^2 / 2R at half length h. On a band
+  // shorter than this the points cannot tell a sphere from the cylinder (1.2-1.6 radii for cans of 25-45 mm).
+  const double sphere_band = 2 * std::sqrt(2 * 1.4 * best.r * cfg.distance_threshold_m);
   auto sphere_explains_it = [&](double tilt) {
     for (std::size_t k : sample) {
       double res;
@@ -762,6 +766,11 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
                  ", " + std::to_string(rmax) + "]: not the expected cylinder";
   } else {
     out.valid = true;
+    // Held: if its band is too short to tell from a sphere, and the sphere explains it as well (its test
+    // ran: the normals tilt), say so for a stage that sees past the colour.
+    if (tilt >= 0.2 && tmax - tmin < sphere_band && sph_sample > 0 &&
+        sph_sample >= cfg.sphere_ratio * cyl_sample)
+      out.sphere_band_m = sphere_band;
   }
   return out;
 }

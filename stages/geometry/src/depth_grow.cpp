@@ -71,13 +71,8 @@ Model refit(Model m, const std::vector<Eigen::Vector3d>& pts, double sigma) {
   return m;
 }
 
-}  // namespace
-
-Cylinder grow_on_depth(const Cylinder& cylinder, const cv::Mat& depth, const Camera& cam,
-                       const Eigen::Isometry3d& T_world_camera, const GrowConfig& cfg, GrowReport* report) {
-  GrowReport local;
-  GrowReport& rep = report ? *report : local;
-  rep = {};
+Cylinder grow(const Cylinder& cylinder, const cv::Mat& depth, const Camera& cam,
+              const Eigen::Isometry3d& T_world_camera, const GrowConfig& cfg, GrowReport& rep) {
   if (!cylinder.valid) {
     rep.unchanged = "the input is not valid";
     return cylinder;
@@ -209,6 +204,38 @@ Cylinder grow_on_depth(const Cylinder& cylinder, const cv::Mat& depth, const Cam
   }
   out.inliers = n;
   out.rms_m = n ? std::sqrt(ss / n) : cylinder.rms_m;
+  return out;
+}
+
+}  // namespace
+
+Cylinder grow_on_depth(const Cylinder& cylinder, const cv::Mat& depth, const Camera& cam,
+                       const Eigen::Isometry3d& T_world_camera, const GrowConfig& cfg, GrowReport* report) {
+  GrowReport local;
+  GrowReport& rep = report ? *report : local;
+  rep = {};
+  Cylinder out = grow(cylinder, depth, cam, T_world_camera, cfg, rep);
+  // A band too short to tell from a sphere, which a sphere explains as well (Cylinder::sphere_band_m): a
+  // can's wall goes on in depth past its colour; a ball's surface curls away from the band.
+  if (out.valid && cylinder.sphere_band_m > 0 &&
+      (!rep.unchanged.empty() || rep.wall_length_m < cylinder.sphere_band_m)) {
+    char buf[320];
+    if (rep.unchanged.empty())
+      std::snprintf(
+          buf, sizeof buf,
+          "a band %.1f mm long that a sphere explains as well (a sphere holds up to %.1f mm of it), and "
+          "its wall in depth goes on only %.1f mm: a ball's cap, not a cylinder",
+          1e3 * cylinder.length_m, 1e3 * cylinder.sphere_band_m, 1e3 * rep.wall_length_m);
+    else
+      std::snprintf(
+          buf, sizeof buf,
+          "a band %.1f mm long that a sphere explains as well (a sphere holds up to %.1f mm of it), and "
+          "no wall in depth goes on past it (%s): a ball's cap, not a cylinder",
+          1e3 * cylinder.length_m, 1e3 * cylinder.sphere_band_m, rep.unchanged.c_str());
+    out = cylinder;
+    out.valid = false;
+    out.reason = buf;
+  }
   return out;
 }
 

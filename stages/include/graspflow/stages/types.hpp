@@ -98,7 +98,12 @@ struct Cylinder {
   double inlier_ratio = 0;    // inliers / candidates
   double arc_deg = 0;         // arc around the axis covered by the inliers' normals
   double radius_sigma_m = 0;  // standard error of radius_m from the fit (residuals x the arc's geometry)
-  std::string reason;         // why not valid
+  // > 0: the band is shorter than this, the longest a sphere of about its radius holds within the fit's
+  // tolerance, and a sphere explains its points as well as the cylinder does (cylinder_ransac): a ball's
+  // cap or a can's short colour band. A stage that sees the depth past the colour (depth_grow) tells them
+  // apart: the can's wall goes on.
+  double sphere_band_m = 0;
+  std::string reason;  // why not valid
 };
 
 // `plane`: a support plane n.x + d = 0 in the world frame (n unit, pointing up/out of the support).

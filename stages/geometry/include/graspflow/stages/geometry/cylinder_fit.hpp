@@ -42,7 +42,10 @@
 //     radius (r x the slope of n.a over the axial position: 1 on a ball, 0 on a cylinder; a short band of
 //     a can, e.g. the red half of a label, is as well explained by a sphere but its normals do not tilt),
 //     or a fifth as fast where the sphere explains 1.2 x sphere_ratio x as many (a ball part-hidden by a
-//     can tilts 0.2-0.5; a can's label band at most 0.25, explained at most 1.05 x by a sphere);
+//     can tilts 0.2-0.5; a can's label band at most 0.25, explained at most 1.05 x by a sphere). A fit
+//     that holds with its band shorter than a sphere can be told from (2 sqrt(2 x 1.4 r x
+//     distance_threshold_m): the longest band a sphere of 1.4 r holds), a sphere explaining it as well and
+//     its normals tilting >= 0.2, is marked: sphere_band_m = that length, for depth_grow to check;
 //   - curved along the axis (fruit: a spheroid, squashed like an apple or drawn out like a pepper, whose band
 //     fits a cylinder while no sphere explains it): a surface of revolution about the fit's axis with the
 //     profile rho(t)^2 = q0 + q1 t + q2 t^2, least squares from the cylinder's inliers and then on the points

@@ -18,6 +18,10 @@
 // shows, over which outline_fit seeks the limbs in the colour mask. Its inliers and rms are the wall's
 // within its length; arc, share and reason stay the input's.
 //
+// A fit marked by cylinder_ransac as a band too short to tell from a sphere (Cylinder::sphere_band_m > 0:
+// a sphere explains it as well) is refused unless the refit is taken and its wall goes on along the axis
+// for at least that length: a can's wall goes on past a short red band of its label, a ball curls away.
+//
 // The input passes unchanged when it is not valid, when fewer than min_points points are on its wall, or
 // when the refit would turn its axis more than max_turn_deg or change its radius by more than
 // max_radius_change (a fraction): then the wall is not this cylinder's alone, and the colour fit stands.
