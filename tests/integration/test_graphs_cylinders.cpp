@@ -20,6 +20,7 @@
 #include "graspflow/stages/io/overlay.hpp"
 #include "graspflow/stages/io/tum_reader.hpp"
 #include "graspflow/stages/io/tum_writer.hpp"
+#include "graspflow/stages/sim/camera_path.hpp"
 #include "scenes.hpp"
 
 namespace {
@@ -803,6 +804,29 @@ TEST(FindCylinders, RedFruitIsNotACylinder) {
     EXPECT_GE(t.found, c.found);
     EXPECT_LE(t.false_pos, c.false_pos);
   }
+}
+
+// The shipped example: a standing can among red fruit and a ball (examples/worlds/red_fruit.json), seen
+// along examples/worlds/red_fruit_path.json (an arc 1.06 m from the can, 49 deg above the floor), as the
+// README runs it: the can in every frame, nothing else.
+TEST(FindCylinders, ExampleRedFruitWorldFindsTheCanOnly) {
+  gf::Graph g = gf::testing::load_graph("graphs/find_cylinders.json");
+  const gf::sim::World w = gf::sim::load_world(GF_SOURCE_DIR "/examples/worlds/red_fruit.json");
+  const gf::sim::CameraPath path =
+      gf::sim::CameraPath::load(GF_SOURCE_DIR "/examples/worlds/red_fruit_path.json");
+  gf::sim::Simulator sim(w, 5);
+  Tally t;
+  for (int k = 0; k <= 10; ++k) {
+    const double ts = 0.3 * k;
+    const gf::sim::Frame f = sim.render(path.at(ts), int64_t(ts * 1e9));
+    const gf::Frame out = g.run(gf::testing::graph_inputs(f, sim.camera()), f.rgb_ts_ns);
+    score(out.output("cylinders").get<gf::PacketList>(), truths(w, f, Eigen::Isometry3d::Identity(), nullptr),
+          t, "red_fruit_t" + std::to_string(k));
+  }
+  std::printf("examples/worlds/red_fruit.json: %d/%d found, %d false\n", t.found, t.required, t.false_pos);
+  EXPECT_EQ(t.required, 11);
+  EXPECT_EQ(t.found, 11);
+  EXPECT_EQ(t.false_pos, 0);
 }
 
 // Two red objects touching (1 mm apart) side by side, 30 scenes from random viewpoints per seed: two cans
