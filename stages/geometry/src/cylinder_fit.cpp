@@ -394,6 +394,7 @@ struct Profile {
   // Least squares of rho^2 over t on the points `idx`; false when they do not fix three coefficients.
   bool fit(const std::vector<Eigen::Vector3d>& P, const std::vector<std::size_t>& idx,
            const Eigen::Vector3d& c, const Eigen::Vector3d& a) {
+    if (idx.size() < 10) return false;
     Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
     Eigen::Vector3d b = Eigen::Vector3d::Zero();
     for (std::size_t k : idx) {
@@ -403,7 +404,6 @@ struct Profile {
       A += row * row.transpose();
       b += row * (d - t * a).squaredNorm();
     }
-    if (idx.size() < 10) return false;
     const Eigen::Vector3d x = A.ldlt().solve(b);
     if (!x.allFinite()) return false;
     q = x;
@@ -683,9 +683,6 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
     const double var = stt - st * st / std::max(1.0, m);
     if (m >= 3 && var > 0) tilt = best.r * (stn - st * sn / m) / var;
   }
-  // The taper, on the outer wall only: axial position along the output axis and residual of each inlier
-  // whose normal faces out of the axis (not the support under a lying can, nor a mug's inside). Measured
-  // only where its verdict counts, after the tests before it.
   // A wall that curls towards the axis (or away from it) past what the cylinder holds: fruit, a ball
   // squashed or drawn out. On the scored sample, as the sphere test: the profile rho(t)^2 = q0 + q1 t + q2
   // t^2 starts from the cylinder's inliers there and takes the points it explains, three rounds; it must
@@ -709,6 +706,9 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
     prof_n = int(idx.size());
     return prof_n >= cfg.profile_ratio * double(cyl_prof);
   };
+  // The taper, on the outer wall only: axial position along the output axis and residual of each inlier
+  // whose normal faces out of the axis (not the support under a lying can, nor a mug's inside). Measured
+  // only where its verdict counts, after the tests before it.
   double taper = 0;
   auto tapers = [&] {
     std::vector<double> t_out, res_out;
