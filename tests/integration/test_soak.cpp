@@ -2,12 +2,14 @@
 // `graspflow run --stream` binds it (source + sync in front). The 2-thread run must deliver every frame the
 // 1-thread run delivers, with byte-identical outputs, lose none (frames in = delivered + counted drops), and
 // keep its resident memory flat after warm-up: the largest RSS seen after warm-up is within 5 MB of the RSS
-// at the end of warm-up (sampled every 50 frames from /proc/self/statm, in the delivery callback).
+// at the end of warm-up (sampled every 50 frames from /proc/self/statm, in the delivery callback), with
+// glibc's mmap threshold fixed at 128 KB (below) so that RSS follows the memory in use.
 //
 // GF_SOAK_FRAMES sets the stream length: the suite runs 600 frames, `make soak` 20000. Under ASan/TSan the
 // RSS bound is not asserted (their shadow memory and quarantine grow by design; LSan checks leaks there);
 // every other property is.
 #include <gtest/gtest.h>
+#include <malloc.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -101,6 +103,15 @@ SoakRun soak_run(long frames, int threads, const std::vector<std::size_t>* expec
 }
 
 TEST(Soak, TwoThreadsEqualOneThreadWithFlatMemoryAndNoFrameLost) {
+#if !GF_SANITIZED
+  // glibc raises its mmap threshold to the size of each mmapped block freed, so frame buffers (0.3-1.2 MB)
+  // move onto the heap, which keeps what they freed: each time one more frame is in flight than ever before
+  // (the 2-thread run under a loaded machine), RSS steps up by a frame's buffers, 3-4 MB, and stays. A fixed
+  // threshold keeps them mmapped and returned when freed, so RSS follows the memory in use. Measured under
+  // two busy loops, 6 runs each: growth 0-7.2 MB with the moving threshold (a CI run failed at 7.4), 0-0.6 MB
+  // with this.
+  mallopt(M_MMAP_THRESHOLD, 128 * 1024);
+#endif
   const long frames = soak_frames();
   ASSERT_GE(frames, 300) << "GF_SOAK_FRAMES: at least 300 (warm-up is 200 frames)";
   const SoakRun one = soak_run(frames, 1, nullptr, nullptr);
