@@ -494,6 +494,12 @@ static gf::sim::Object red_box(const std::string& id, const Eigen::Vector3d& siz
   return box;
 }
 
+// A generated scene's name in printouts, overlays and GF_DUMP_DIR: <what>_seed<seed>_<i>_standing|_lying.
+static std::string scene_name(const char* what, unsigned seed, int i, bool standing) {
+  return std::string(what) + "_seed" + std::to_string(seed) + "_" + std::to_string(i) +
+         (standing ? "_standing" : "_lying");
+}
+
 // A suite of generated scenes over seeds. With the environment variable `env` set to n, seed n alone with
 // its refusals and overlays printed (true: the caller returns); else the seeds summed, each printed.
 template <class Run>
@@ -562,10 +568,7 @@ static Tally cans_touching_red_boxes(unsigned seed, bool print) {
     can.yaw_deg = box.yaw_deg + 90;                                          // lying: along that face
     can.position = {c.x(), c.y(), can.standing ? can.length / 2 : can.radius};
     w.objects = {box, can};
-    run_scene(g, w, 70 + unsigned(i), rng,
-              "touch_seed" + std::to_string(seed) + "_" + std::to_string(i) +
-                  (can.standing ? "_standing" : "_lying"),
-              print, t);
+    run_scene(g, w, 70 + unsigned(i), rng, scene_name("touch", seed, i, can.standing), print, t);
   }
   return t;
 }
@@ -765,10 +768,7 @@ static Tally red_jars(unsigned seed, bool print) {
     ball.radius = 0.03 + 0.015 * U(rng);
     ball.position = {-0.25 * std::cos(a), -0.25 * std::sin(a), ball.radius};
     w.objects = {body, shoulder, cap, box, ball};
-    run_scene(g, w, 600 + unsigned(i), rng,
-              "jar_seed" + std::to_string(seed) + "_" + std::to_string(i) +
-                  (body.standing ? "_standing" : "_lying"),
-              print, t);
+    run_scene(g, w, 600 + unsigned(i), rng, scene_name("jar", seed, i, body.standing), print, t);
   }
   return t;
 }
