@@ -651,16 +651,27 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
   // share: a can seen from above is mostly lid, which a sphere's cap explains) against the best sphere's
   // (its radius near the cylinder's: a sphere that fits the circumference). Run only where its verdict
   // counts: after the flat-face tests, where the normals tilt (the random draws it takes come last).
-  int cyl_sample = 0, sph_sample = 0;
+  // The cylinder's points among the scored ones, lids included (-1 until counted, once, for the sphere
+  // or the profile test), and its wall's among them.
+  int cyl_sample = -1, sph_sample = 0;
+  std::vector<std::size_t> sample_wall;
+  auto count_cylinder_on_sample = [&] {
+    if (cyl_sample >= 0) return;
+    cyl_sample = 0;
+    for (std::size_t k : sample) {
+      double res;
+      if (tester.test(best, P[k], N[k], res))
+        sample_wall.push_back(k), ++cyl_sample;
+      else
+        cyl_sample += on_lid(k);
+    }
+  };
   // The longest band of the cylinder that a sphere of the radii tried (up to 1.4 r) holds within the
   // distance threshold: the sphere leaves it by R - sqrt(R^2 - h^2) ~ h^2 / 2R at half length h. On a band
   // shorter than this the points cannot tell a sphere from the cylinder (1.2-1.6 radii for cans of 25-45 mm).
   const double sphere_band = 2 * std::sqrt(2 * 1.4 * best.r * cfg.distance_threshold_m);
   auto sphere_explains_it = [&](double tilt) {
-    for (std::size_t k : sample) {
-      double res;
-      cyl_sample += tester.test(best, P[k], N[k], res) || on_lid(k);
-    }
+    count_cylinder_on_sample();
     sph_sample = best_sphere_inliers(P, N, sample, cfg.distance_threshold_m, tester.cos_angle, 0.7 * best.r,
                                      1.4 * best.r, 64, rng);
     return sph_sample > 0 && sph_sample >= cfg.sphere_ratio * cyl_sample &&
@@ -688,23 +699,17 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
   // t^2 starts from the cylinder's inliers there and takes the points it explains, three rounds; it must
   // explain profile_ratio x as many points as the cylinder with its lids does. On a can the curved profile
   // finds nothing the straight one misses (its lids are flat), so it explains no more.
-  int cyl_prof = 0, prof_n = 0;
+  int prof_n = 0;
   auto curls = [&] {
-    std::vector<std::size_t> idx;
-    for (std::size_t k : sample) {
-      double r;
-      if (tester.test(best, P[k], N[k], r))
-        idx.push_back(k), ++cyl_prof;
-      else
-        cyl_prof += on_lid(k);
-    }
+    count_cylinder_on_sample();
+    std::vector<std::size_t> idx = sample_wall;
     Profile prof;
     for (int round = 0; round < 3; ++round) {
       if (!prof.fit(P, idx, best.c, a)) return false;
       prof.inliers(P, N, sample, best.c, a, cfg.distance_threshold_m, tester.cos_angle, idx);
     }
     prof_n = int(idx.size());
-    return prof_n >= cfg.profile_ratio * double(cyl_prof);
+    return prof_n >= cfg.profile_ratio * double(cyl_sample);
   };
   // The taper, on the outer wall only: axial position along the output axis and residual of each inlier
   // whose normal faces out of the axis (not the support under a lying can, nor a mug's inside). Measured
@@ -749,7 +754,7 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
         "lids %s (>= %.2f x): curved along its axis (fruit, a squashed or drawn-out ball), not a "
         "cylinder",
         pct(double(prof_n) / double(sample.size())).c_str(),
-        pct(double(cyl_prof) / double(sample.size())).c_str(), cfg.profile_ratio);
+        pct(double(cyl_sample) / double(sample.size())).c_str(), cfg.profile_ratio);
     out.reason = buf;
   } else if (cfg.max_taper_m > 0 && tapers()) {
     char buf[200];
