@@ -21,6 +21,7 @@
 #include "graspflow/stages/io/tum_reader.hpp"
 #include "graspflow/stages/io/tum_writer.hpp"
 #include "graspflow/stages/sim/camera_path.hpp"
+#include "graspflow/stages/sim/world_gen.hpp"
 #include "scenes.hpp"
 
 namespace {
@@ -524,7 +525,8 @@ static Tally over_seeds(std::initializer_list<unsigned> seeds, const char* name,
 
 // One simulated scene through find_cylinders from a random viewpoint, scored into `t`; with `print`, its
 // overlay (build/accuracy/touch/<name>.png) and every refusal (with `overlay`, the overlay alone), and with
-// GF_DUMP_DIR=dir also its frame as a TUM folder dir/<name> (camera.json, rgb, depth), to run `graspflow run
+// GF_DUMP_DIR=dir also its frame as a TUM folder dir/<name> (camera.json, rgb, depth, pose), to run
+// `graspflow run
 // --stream` on it. Returns the graph's outputs.
 static gf::Frame run_scene(gf::Graph& g, const gf::sim::World& w, unsigned sim_seed, std::mt19937& rng,
                            const std::string& name, bool print, Tally& t, bool overlay = false) {
@@ -538,6 +540,7 @@ static gf::Frame run_scene(gf::Graph& g, const gf::sim::World& w, unsigned sim_s
     gf::io::TumWriter tw(std::string(d) + "/" + name, sim.camera());
     tw.write_rgb(f.rgb_ts_ns, f.rgb);
     tw.write_depth(f.rgb_ts_ns, f.depth);
+    tw.write_pose(f.rgb_ts_ns, f.T_world_camera);
     tw.close();
   }
   write_overlay(f.rgb, sim.camera(), out, f.T_world_camera.inverse(), "touch", name);
@@ -655,6 +658,25 @@ TEST(FindCylinders, ASmallCanAmongThirtyRedBoxesIsACandidate) {
   EXPECT_LE(t.false_pos, 8);
 }
 
+// A red spheroid of 25-45 mm radius, its position left to the caller: drawn out and lying on its side (a
+// pepper, a plum, a mango: length 2.3-3.6 radii, 40 %), squashed and standing (an apple, a tomato: 1.4-1.85
+// radii, 35 %), or drawn out and standing (a pear, an egg: 2.3-3.2 radii); `standing` forces it upright.
+static gf::sim::Object red_fruit(const std::string& id, std::mt19937& rng, bool standing) {
+  std::uniform_real_distribution<double> U(0, 1);
+  gf::sim::Object f;
+  f.id = id;
+  f.shape = gf::sim::Shape::Ellipsoid;
+  f.color = {int(170 + 45 * U(rng)), int(15 + 25 * U(rng)), int(15 + 20 * U(rng))};
+  f.radius = 0.025 + 0.02 * U(rng);
+  const double kind = U(rng);
+  f.standing = kind >= 0.4 || standing;
+  f.length = f.radius * (kind < 0.4    ? 2.3 + 1.3 * U(rng)
+                         : kind < 0.75 ? 1.4 + 0.45 * U(rng)
+                                       : 2.3 + 0.9 * U(rng));
+  f.yaw_deg = 360 * U(rng);
+  return f;
+}
+
 // Red fruit around a red can: 30 scenes from random viewpoints with Kinect noise, each a can (standing or
 // lying, 25-45 mm) among five red spheroids apart from it and from each other: drawn out and lying on their
 // side (a pepper, a plum, a mango: length 2.3-3.6 radii), squashed and standing (an apple, a tomato: 1.4-1.85
@@ -686,18 +708,8 @@ static Tally red_fruit_around_a_can(unsigned seed, bool print, bool touching = f
     std::vector<std::pair<Eigen::Vector2d, double>> placed{
         {{0, 0}, 0.5 * std::max(can.length, 2 * can.radius)}};
     while (w.objects.size() < 6) {
-      gf::sim::Object f;
-      f.id = "fruit" + std::to_string(w.objects.size());
-      f.shape = gf::sim::Shape::Ellipsoid;
-      f.color = {int(170 + 45 * U(rng)), int(15 + 25 * U(rng)), int(15 + 20 * U(rng))};
-      f.radius = 0.025 + 0.02 * U(rng);
-      const double kind = U(rng);
       const bool against = touching && w.objects.size() == 1;  // the first fruit touches the can
-      f.standing = kind >= 0.4 || against;
-      f.length = f.radius * (kind < 0.4    ? 2.3 + 1.3 * U(rng)
-                             : kind < 0.75 ? 1.4 + 0.45 * U(rng)
-                                           : 2.3 + 0.9 * U(rng));
-      f.yaw_deg = 360 * U(rng);
+      gf::sim::Object f = red_fruit("fruit" + std::to_string(w.objects.size()), rng, against);
       const double extent = 0.5 * std::max(f.length, 2 * f.radius);
       double a = 2 * 3.14159265358979 * U(rng), d = 0.1 + 0.2 * U(rng);
       if (against) {  // beside the can, 1 mm from it (across a lying can's axis)
@@ -720,6 +732,25 @@ static Tally red_fruit_around_a_can(unsigned seed, bool print, bool touching = f
               print, t);
   }
   return t;
+}
+
+// A jar's top on `body` (a can whose base is at `base`, its axis `ax`): a red rounded shoulder rising `rise`
+// above the body (the top half of a squashed spheroid of the body's radius) and a gold cap on it.
+static std::pair<gf::sim::Object, gf::sim::Object> jar_top(const gf::sim::Object& body,
+                                                           const Eigen::Vector3d& base,
+                                                           const Eigen::Vector3d& ax, double rise) {
+  gf::sim::Object shoulder = body;
+  shoulder.id = body.id + "_shoulder";
+  shoulder.shape = gf::sim::Shape::Ellipsoid;
+  shoulder.length = 2 * rise;
+  shoulder.position = base + (body.length - 0.001) * ax;  // its lower half inside the body
+  gf::sim::Object cap = shoulder;
+  cap.id = body.id + "_cap";
+  cap.color = {200, 170, 60};
+  cap.radius = 0.6 * body.radius;
+  cap.length = 0.5 * body.radius;
+  cap.position = base + (body.length + 0.9 * rise) * ax;
+  return {shoulder, cap};
 }
 
 // A red jar: a cylindrical body, a rounded shoulder (the top half of a squashed spheroid of the body's
@@ -746,18 +777,8 @@ static Tally red_jars(unsigned seed, bool print) {
     const Eigen::Vector3d base = body.standing ? Eigen::Vector3d(0, 0, 0)
                                                : Eigen::Vector3d(0, 0, body.radius) - 0.5 * body.length * ax;
     body.position = base + 0.5 * body.length * ax;
-    gf::sim::Object shoulder = body;
-    shoulder.id = "shoulder";
-    shoulder.shape = gf::sim::Shape::Ellipsoid;
     const double rise = body.radius * (0.3 + 0.4 * U(rng));  // the shoulder's height above the body
-    shoulder.length = 2 * rise;
-    shoulder.position = base + (body.length - 0.001) * ax;  // its lower half inside the body
-    gf::sim::Object cap = shoulder;
-    cap.id = "cap";
-    cap.color = {200, 170, 60};
-    cap.radius = 0.6 * body.radius;
-    cap.length = 0.5 * body.radius;
-    cap.position = base + (body.length + 0.9 * rise) * ax;
+    const auto [shoulder, cap] = jar_top(body, base, ax, rise);
     const Eigen::Vector3d size{0.06 + 0.04 * U(rng), 0.06 + 0.04 * U(rng), 0.06 + 0.06 * U(rng)};
     const double box_yaw = 360 * U(rng), a = 2 * 3.14159265358979 * U(rng);
     const gf::sim::Object box = red_box("box", size, box_yaw, {0.25 * std::cos(a), 0.25 * std::sin(a)});
@@ -908,4 +929,147 @@ TEST(FindCylinders, CansTouchingCansAndBalls) {
     EXPECT_GE(found, bounds[k].found);
     EXPECT_LE(false_pos, bounds[k].false_pos);
   }
+}
+
+static std::string vec_mm(const Eigen::Vector3d& v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.0fx%.0fx%.0f mm", v.x() * 1e3, v.y() * 1e3, v.z() * 1e3);
+  return b;
+}
+
+// Everything at once, as a real red tabletop holds it: one or two cans (20-45 mm, standing or lying),
+// sometimes a jar with its rounded shoulder, one to three red boxes, one to three red fruit and sometimes a
+// ball, scattered over a 0.6 m square; each object after the first lies against one already placed (1-10
+// mm apart: one red region) three times in ten, else at least 3 cm from all. 30 scenes per seed from
+// random viewpoints with Kinect noise. Every can and jar body in full view must be found and nothing else
+// reported. Measured (session 18, seeds 81-83, 90 scenes): 146/152 found, 6 false: four boxes of 5-11 cm
+// seen 1.1-1.4 m away, one face and the top or two faces that a cylinder fits within the noise there (as
+// in ASmallCanAmongThirtyRedBoxesIsACandidate; one of them, a 42 mm face seen head-on, fits 45 mm in depth
+// and 22 mm on its outline, both within the noise), a drawn-out fruit lying (about 100 points: the curved
+// profile explains 1.13 x the cylinder's, under profile_ratio), and a jar touching a box fitted off its
+// axis. Most cans missed touch a box (see CansTouchingRedBoxes). On seeds nobody looked at while building,
+// 84-86 and 7101-7104: 120/128 with 3 false and 158/162 with 5. The bounds hold today's figures.
+// GF_MIX_SEED=n runs one other seed, prints every refusal and writes each scene's overlay to
+// build/accuracy/touch/.
+static Tally mixed_tabletops(unsigned seed, bool print) {
+  gf::Graph g = gf::testing::load_graph("graphs/find_cylinders.json");
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(0, 1);
+  Tally t;
+  for (int i = 0; i < 30; ++i) {
+    gf::sim::World w;
+    w.camera.depth_jitter_ms = 0;
+    // What is placed: footprints (a jar's spans its shoulder and cap), each with the objects it places.
+    struct Placed {
+      Eigen::Vector3d c, h;
+      double yaw;
+    };
+    std::vector<Placed> placed;
+    // Puts `o` (its height set, its footprint centred on its position) on the table; false when no place
+    // is found in 200 tries.
+    auto place = [&](gf::sim::Object& o) {
+      double yaw = 0;
+      const Eigen::Vector3d h = gf::sim::object_half_extents(o, &yaw);
+      const double z = o.position.z();
+      auto gap = [&](const Eigen::Vector2d& p, std::size_t skip) {
+        double d = 1e9;
+        for (std::size_t k = 0; k < placed.size(); ++k)
+          if (k != skip)
+            d = std::min(d, gf::sim::yawed_box_distance({p.x(), p.y(), z}, h, yaw, placed[k].c, placed[k].h,
+                                                        placed[k].yaw));
+        return d;
+      };
+      const bool against = !placed.empty() && U(rng) < 0.3;
+      if (print && against) std::printf("    %s against the one placed before\n", o.id.c_str());
+      for (int tries = 0; tries < 200; ++tries) {
+        Eigen::Vector2d p(0.6 * U(rng) - 0.3, 0.6 * U(rng) - 0.3);
+        if (against) {  // from the neighbour's centre outwards until 1 mm clear of it
+          const std::size_t k = std::min(placed.size() - 1, std::size_t(U(rng) * placed.size()));
+          const double a = 2 * 3.14159265358979 * U(rng);
+          const Eigen::Vector2d q = placed[k].c.head<2>(), dir(std::cos(a), std::sin(a));
+          double lo = 0, hi = 0.5;
+          for (int it = 0; it < 30; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            const Eigen::Vector3d pc(q.x() + mid * dir.x(), q.y() + mid * dir.y(), z);
+            (gf::sim::yawed_box_distance(pc, h, yaw, placed[k].c, placed[k].h, placed[k].yaw) < 0.001 ? lo
+                                                                                                      : hi) =
+                mid;
+          }
+          p = q + hi * dir;
+          if (gap(p, k) < 0.03) continue;
+        } else if (gap(p, placed.size()) < 0.03) {
+          continue;
+        }
+        o.position.x() = p.x(), o.position.y() = p.y();
+        placed.push_back({o.position, h, yaw});
+        return true;
+      }
+      return false;
+    };
+    auto can_like = [&](const char* id) {
+      gf::sim::Object c = red_can(id, 0.02 + 0.025 * U(rng), 0.07 + 0.11 * U(rng), U(rng) < 0.55);
+      c.color = {int(170 + 50 * U(rng)), int(15 + 20 * U(rng)), int(15 + 20 * U(rng))};
+      c.yaw_deg = 360 * U(rng);
+      c.position.z() = c.standing ? c.length / 2 : c.radius;
+      return c;
+    };
+    const int cans = 1 + (U(rng) < 0.5), boxes = 1 + int(3 * U(rng)) % 3, fruit = 1 + int(3 * U(rng)) % 3;
+    const bool jar = U(rng) < 0.35, ball = U(rng) < 0.5;
+    for (int k = 0; k < cans; ++k) {
+      gf::sim::Object c = can_like(k ? "can1" : "can0");
+      if (place(c)) w.objects.push_back(c);
+    }
+    if (jar) {
+      gf::sim::Object body = can_like("jar");
+      const double rise = body.radius * (0.3 + 0.4 * U(rng));
+      const Eigen::Vector3d ax = gf::sim::object_axis(body);
+      gf::sim::Object span = body;  // body, shoulder and cap
+      span.length = body.length + rise + 0.25 * body.radius;
+      if (place(span)) {
+        const Eigen::Vector3d base = span.position - 0.5 * span.length * ax;
+        body.position = base + 0.5 * body.length * ax;
+        const auto [shoulder, cap] = jar_top(body, base, ax, rise);
+        w.objects.insert(w.objects.end(), {body, shoulder, cap});
+      }
+    }
+    for (int k = 0; k < boxes; ++k) {
+      const Eigen::Vector3d size{0.04 + 0.1 * U(rng), 0.04 + 0.1 * U(rng), 0.04 + 0.14 * U(rng)};
+      gf::sim::Object b = red_box("box" + std::to_string(k), size, 360 * U(rng), {0, 0});
+      if (place(b)) w.objects.push_back(b);
+    }
+    for (int k = 0; k < fruit; ++k) {
+      gf::sim::Object f = red_fruit("fruit" + std::to_string(k), rng, false);
+      f.position.z() = f.standing ? f.length / 2 : f.radius;
+      if (place(f)) w.objects.push_back(f);
+    }
+    if (ball) {
+      gf::sim::Object b;
+      b.id = "ball";
+      b.shape = gf::sim::Shape::Sphere;
+      b.color = {int(170 + 50 * U(rng)), 30, 25};
+      b.radius = 0.025 + 0.025 * U(rng);
+      b.position.z() = b.radius;
+      if (place(b)) w.objects.push_back(b);
+    }
+    if (print)
+      for (const auto& o : w.objects)
+        std::printf("    mix_seed%u_%d %s: %s at (%.3f %.3f %.3f) yaw %.0f\n", seed, i, o.id.c_str(),
+                    o.shape == gf::sim::Shape::Box
+                        ? ("box " + vec_mm(o.size)).c_str()
+                        : ((o.standing ? "standing r " : "lying r ") + std::to_string(o.radius) + " L " +
+                           std::to_string(o.length))
+                              .c_str(),
+                    o.position.x(), o.position.y(), o.position.z(), o.yaw_deg);
+    run_scene(g, w, 1000 + unsigned(i), rng, "mix_seed" + std::to_string(seed) + "_" + std::to_string(i),
+              print, t);
+  }
+  return t;
+}
+
+TEST(FindCylinders, MixedRedTabletops) {
+  if (seed_from_env("GF_MIX_SEED", "mixed red tabletops", mixed_tabletops)) return;
+  const Tally t = over_seeds({81, 82, 83}, "mixed red tabletops", mixed_tabletops);
+  EXPECT_GE(t.required, 140);
+  EXPECT_GE(t.found, 146);
+  EXPECT_LE(t.false_pos, 6);
 }
