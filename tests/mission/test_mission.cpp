@@ -225,10 +225,65 @@ TEST(MissionMemory, ARefusedObjectIsNeverApproachedAgain) {
   }
 }
 
+// A table whose brown falls inside detect_red's window (RGB 129, 86, 66: hue 9.5 of 180, saturation 125,
+// inside [170, 10] x [120, 255]; world 12 of seed 20261224, where this was found, has such a table with a
+// red box on it) is a red region wider than any object. Before max_region_m, every scan window that saw
+// part of it opened a new track somewhere on its top, cut differently by the image border each time: the
+// box on it was processed 4 times (3 revisits, 55 s of flight). Now such a region is never a candidate,
+// the log says why, and the red cylinder on the floor is grasped.
+TEST(MissionMemory, AReddishTableIsNotAnObject) {
+  gf::sim::World w;
+  w.file = "<reddish table>";
+  w.camera.depth_noise = gf::sim::DepthNoise::Kinect;
+  gf::sim::Shelf t;
+  t.center = {1.4, 0.4, 0.225};
+  t.size = {0.95, 1.15, 0.45};
+  t.color = {129, 86, 66};
+  w.shelves.push_back(t);
+  gf::sim::Object box;
+  box.id = "box";
+  box.shape = gf::sim::Shape::Box;
+  box.color = {201, 28, 20};
+  box.size = {0.07, 0.12, 0.17};
+  box.position = {1.3, 0.2, 0.45 + 0.085};
+  w.objects.push_back(box);
+  w.objects.push_back(cylinder("lying", {0.4, -0.7, 0.04}, false, 30));
+  w.drone.start = {0, 0, 0};
+  w.drone.scan_altitude_m = 1.6;
+  w.drone.scan_area = {0.2, -1.0, 2.4, 1.4};
+  for (double max_region : {0.0, 0.45}) {
+    MissionConfig cfg;
+    cfg.seed = 3;
+    cfg.max_region_m = max_region;
+    MissionReport r = Mission(w, cfg, *env().per).run();
+    SCOPED_TRACE(max_region);
+    EXPECT_EQ(count(r.log, "LAND", "DONE"), 1);
+    EXPECT_EQ(r.collisions, 0);
+    const ObjectReport* can = find(r, "lying");
+    ASSERT_NE(can, nullptr);
+    EXPECT_TRUE(can->grasped) << can->reason;
+    const bool said = std::any_of(r.log.begin(), r.log.end(), [](const std::string& l) {
+      return l.find("wider than any object") != std::string::npos;
+    });
+    if (max_region > 0) {
+      EXPECT_EQ(r.revisits, 0);
+      EXPECT_TRUE(said);
+    } else {
+      EXPECT_FALSE(said);
+      std::printf("every blob a candidate: %d objects processed, %d revisits, %.0f s\n",
+                  int(r.objects.size()), r.revisits, r.flight_time_s);
+    }
+  }
+  const gf::sim::World found = gf::sim::generate_world(/*seed=*/20261224, 12);
+  const MissionReport r = Mission(found, MissionConfig{}, *env().per).run();
+  EXPECT_EQ(r.revisits, 0) << found.file;
+  EXPECT_EQ(r.collisions, 0) << found.file;
+}
+
 // Every mission over generated worlds ends (the table's argument, the budget; never the transition guard)
-// without a collision, its flights checked against the occupancy map (the default). The generator's
-// worlds are not in the repository and nobody tuned on them. Without the map (--no-map) the drone does
-// collide in these rooms (10 of these 20 worlds): that is why the map exists.
+// without a collision and without processing an object twice, its flights checked against the occupancy map
+// (the default). The generator's worlds are not in the repository and nobody tuned on them. Without the map
+// (--no-map) the drone does collide in these rooms (10 of these 20 worlds): that is why the map exists.
 TEST(MissionProperty, EveryMissionOnGeneratedWorldsTerminatesWithoutCollision) {
   int worlds = 0, objects = 0;
   for (int k = 0; k < 20; ++k) {
@@ -242,8 +297,9 @@ TEST(MissionProperty, EveryMissionOnGeneratedWorldsTerminatesWithoutCollision) {
     ASSERT_NO_THROW(r = Mission(w, cfg, *env().per).run()) << w.file;
     EXPECT_EQ(count(r.log, "LAND", "DONE"), 1) << w.file;
     EXPECT_EQ(r.collisions, 0) << w.file << ": " << (r.collision_log.empty() ? "" : r.collision_log[0]);
-    // Revisits are not part of this property yet: world 14 of seed 77 processes one object twice with the
-    // map on (the campaign's `revisits` figure tracks it).
+    // No object processed twice (world 14 of seed 77 processed one twice when this test was written; a
+    // reddish table cut by the image border opened a new track per window until max_region_m).
+    EXPECT_EQ(r.revisits, 0) << w.file;
     EXPECT_LE(r.flight_time_s, r.budget_s + 120)
         << w.file;  // the budget's overrun: one step and the way home
     ++worlds;

@@ -189,11 +189,23 @@ Mission::Impl::Step Mission::Impl::detect() {
   const auto* blobs = output<Blobs>(v.out, "blobs");
   const auto* pts = output<Points>(v.out, "points");
   std::vector<int> fresh;
-  int seen = 0, known = 0;
+  int seen = 0, known = 0, large = 0;
+  double largest_m = 0;
   if (blobs && pts) {
     std::vector<Detection> ds;
+    const Eigen::Isometry3d T_camera_world = v.T_est_camera.inverse();
     for (std::size_t i = 0; i < pts->xyz.size(); ++i) {
       if (!pts->valid.empty() && !pts->valid[i]) continue;
+      if (i < blobs->items.size() && cfg.max_region_m > 0) {
+        // A region of the object's colour wider than any object (a reddish table top): never a candidate.
+        // The part in view is a lower bound of its size, whether or not the border cuts it.
+        const cv::Rect& bb = blobs->items[i].bbox;
+        const double across = std::max(bb.width, bb.height) * (T_camera_world * pts->xyz[i]).z() / camera.fx;
+        if (across > cfg.max_region_m) {
+          ++large, largest_m = std::max(largest_m, across);
+          continue;
+        }
+      }
       const bool whole =
           i < blobs->items.size() && !blobs->items[i].touches_border && blobs->items[i].parts == 1;
       ds.push_back(detection(pts->xyz[i], v, whole ? cfg.object_radius_m : cfg.object_half_extent_m));
@@ -211,13 +223,21 @@ Mission::Impl::Step Mission::Impl::detect() {
       if (std::find(fresh.begin(), fresh.end(), k) == fresh.end()) fresh.push_back(k);
     }
   }
+  const std::string too_large =
+      large
+          ? fmt("; %d blob(s) wider than any object (%.2f m across > max_region_m %.2f): furniture or floor "
+                "of the object's colour, not candidates",
+                large, largest_m, cfg.max_region_m)
+          : std::string();
   if (fresh.empty() || opened_in_window >= cfg.max_objects_per_window) {
     std::string why =
         !fresh.empty()
             ? fmt("%d object(s) opened at this window, the most one window opens", opened_in_window)
         : !blobs || blobs->items.empty()
             ? "no blob" + (blobs && !blobs->reason.empty() ? " (" + blobs->reason + ")" : std::string())
-            : fmt("%d blob(s), all of objects processed before (%d)", seen, known);
+        : seen == 0 && large > 0
+            ? "no candidate" + too_large
+            : fmt("%d blob(s), all of objects processed before (%d)", seen, known) + too_large;
     ++window;
     opened_in_window = 0;
     return {Outcome::NoneLeft, why};
@@ -229,7 +249,8 @@ Mission::Impl::Step Mission::Impl::detect() {
   open_object(fresh.front());
   return {Outcome::Found,
           fmt("%d new object(s) in view; nearest: track %d at %s (%d view(s))", int(fresh.size()), cur_track,
-              vec3(target).c_str(), memory.track(cur_track).views)};
+              vec3(target).c_str(), memory.track(cur_track).views) +
+              too_large};
 }
 
 Mission::Impl::Step Mission::Impl::approach() {
