@@ -146,6 +146,34 @@ TEST(ObjectMemory, TwoBlobsOfOneImageNeverJoinOneTrack) {
   EXPECT_EQ(rev[1], -1);
 }
 
+// A track holds what is seen where it was once seen, after closer views moved it: a red region cut by the
+// image border is detected at one place from the scan (its bound the object's half extent), then fused
+// with the centroids of three closer views, each cut differently (0.35-0.42 m on, tight bounds), and
+// refused. Seen again from the scan window at its first place it is known. By the fused position alone
+// (as before the track kept its detections) it is not: that view opened a new track (world 25 of seed
+// 4711, a reddish table cut by the border: 1 revisit). A detection beyond every one of its gates is still
+// new.
+TEST(ObjectMemory, ATrackHoldsWhatIsSeenWhereItWasOnceSeen) {
+  ObjectMemory mem;
+  const double s = ObjectMemory::kDepthFloorM;
+  const int t = mem.add({{0.449, 0.822, 0.675}, s, 0.15});
+  mem.open(t);
+  for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.60, 1.15, 0.58), Eigen::Vector3d(0.62, 1.20, 0.57),
+                                   Eigen::Vector3d(0.58, 1.17, 0.57)})
+    mem.fuse(t, {p, s, 0.05});
+  mem.close(t, TrackStatus::Refused, "verify refused: blob touches the top border");
+  const Detection again{{0.449, 0.822, 0.674}, s, 0.15};
+  const Track& tr = mem.track(t);
+  const double fused_margin = ObjectMemory::kGate * std::sqrt(tr.var + s * s) + tr.bias_m + again.bias_m -
+                              (tr.p - again.p).head<2>().norm();
+  EXPECT_LT(fused_margin, 0);  // the fused position alone does not hold it
+  EXPECT_EQ(mem.associate(again), t);
+  EXPECT_EQ(mem.associate_view({again}), std::vector<int>{t});
+  EXPECT_GT(mem.gate_margin(tr, again), 0.2);
+  EXPECT_EQ(mem.associate({{0.05, 0.30, 0.6}, s, 0.15}), -1);  // 0.65 m from its first detection
+  EXPECT_EQ(tr.seen.size(), 4u);
+}
+
 TEST(ObjectMemory, GateHoldsThePoseErrorAndAClosedTrackStaysClosed) {
   DroneModel noisy;
   noisy.odometry = Odometry::Noisy;

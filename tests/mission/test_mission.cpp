@@ -274,10 +274,16 @@ TEST(MissionMemory, AReddishTableIsNotAnObject) {
                   int(r.objects.size()), r.revisits, r.flight_time_s);
     }
   }
-  const gf::sim::World found = gf::sim::generate_world(/*seed=*/20261224, 12);
-  const MissionReport r = Mission(found, MissionConfig{}, *env().per).run();
-  EXPECT_EQ(r.revisits, 0) << found.file;
-  EXPECT_EQ(r.collisions, 0) << found.file;
+  // Where it was found (3 revisits), and world 25 of seed 4711, whose reddish table seen from the first
+  // scan window is narrower than max_region_m, cut by the border: its track moved with the closer views,
+  // and the window's next look opened a new one (1 revisit) until the track kept its detections
+  // (ATrackHoldsWhatIsSeenWhereItWasOnceSeen).
+  for (const auto& [seed, k] : {std::pair<uint64_t, int>{20261224, 12}, {4711, 25}}) {
+    const gf::sim::World found = gf::sim::generate_world(seed, k);
+    const MissionReport r = Mission(found, MissionConfig{}, *env().per).run();
+    EXPECT_EQ(r.revisits, 0) << found.file;
+    EXPECT_EQ(r.collisions, 0) << found.file;
+  }
 }
 
 // Every mission over generated worlds ends (the table's argument, the budget; never the transition guard)

@@ -29,22 +29,32 @@ double pose_sigma_m(const DroneModel& m, double lever_m) {
   return std::sqrt(floor * floor + m.odom_sigma_m * m.odom_sigma_m + delay * delay + yaw * yaw);
 }
 
+ObjectMemory::Fit ObjectMemory::fit(const Track& t, const Detection& d) const {
+  auto one = [&](const Eigen::Vector3d& p, double var, double bias) {
+    const double dist = (p - d.p).head<2>().norm();
+    const double width = kGate * std::sqrt(var + d.sigma_m * d.sigma_m) + bias + d.bias_m;
+    return Fit{width - dist, dist / width};
+  };
+  Fit best = one(t.p, t.var, t.bias_m);
+  for (const Detection& s : t.seen) {
+    const Fit f = one(s.p, s.sigma_m * s.sigma_m, s.bias_m);
+    best.margin = std::max(best.margin, f.margin);
+    best.score = std::min(best.score, f.score);
+  }
+  return best;
+}
+
 double ObjectMemory::gate_margin(const Track& t, const Detection& d) const {
-  const double dist = (t.p - d.p).head<2>().norm();
-  const double gate = kGate * std::sqrt(t.var + d.sigma_m * d.sigma_m) + t.bias_m + d.bias_m;
-  return gate - dist;
+  return fit(t, d).margin;
 }
 
 int ObjectMemory::associate(const Detection& d) const {
   int best = -1;
   double best_score = std::numeric_limits<double>::infinity();
   for (const Track& t : tracks_) {
-    if (gate_margin(t, d) < 0) continue;
-    // Nearest by the distance normalized by the gate's width.
-    const double dist = (t.p - d.p).head<2>().norm();
-    const double width = kGate * std::sqrt(t.var + d.sigma_m * d.sigma_m) + t.bias_m + d.bias_m;
-    const double score = dist / width;
-    if (score < best_score) best_score = score, best = t.id;
+    const Fit f = fit(t, d);
+    if (f.margin < 0) continue;
+    if (f.score < best_score) best_score = f.score, best = t.id;  // nearest, normalized by the gate's width
   }
   return best;
 }
@@ -57,9 +67,8 @@ std::vector<int> ObjectMemory::associate_view(const std::vector<Detection>& ds) 
   std::vector<Pair> pairs;
   for (std::size_t i = 0; i < ds.size(); ++i)
     for (const Track& t : tracks_) {
-      if (gate_margin(t, ds[i]) < 0) continue;
-      const double width = kGate * std::sqrt(t.var + ds[i].sigma_m * ds[i].sigma_m) + t.bias_m + ds[i].bias_m;
-      pairs.push_back({(t.p - ds[i].p).head<2>().norm() / width, int(i), t.id});
+      const Fit f = fit(t, ds[i]);
+      if (f.margin >= 0) pairs.push_back({f.score, int(i), t.id});
     }
   std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
     return a.score != b.score ? a.score < b.score : a.det != b.det ? a.det < b.det : a.track < b.track;
@@ -90,6 +99,7 @@ int ObjectMemory::add(const Detection& d) {
   t.var = d.sigma_m * d.sigma_m;
   t.bias_m = d.bias_m;
   t.views = 1;
+  t.seen.push_back(d);
   tracks_.push_back(t);
   return t.id;
 }
@@ -103,6 +113,7 @@ void ObjectMemory::fuse(int id, const Detection& d) {
   t.bias_m = (wt * t.bias_m + wd * d.bias_m) / (wt + wd);
   t.var = 1.0 / (wt + wd);
   ++t.views;
+  t.seen.push_back(d);
 }
 
 void ObjectMemory::open(int id) {

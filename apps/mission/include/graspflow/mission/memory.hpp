@@ -8,10 +8,13 @@
 // radius of the axis, at another height). A detection joins the nearest track whose gate holds it:
 //   |d - t|_xy <= chi2_2(99.7 %)^1/2 * sqrt(var_t + sigma_d^2) + bias_t + bias_d
 // and is fused into it by the inverse-variance mean (the bias of a fused track is the same weighted mean of
-// its detections' biases, so a track of fitted axes gates tighter than one of blob centres). A detection
-// that no track holds opens a new one; the detections of one image are associated one to one. A track is
-// closed once, as grasped or refused (with the reason), and a closed track is never opened again: a detection
-// it holds is known.
+// its detections' biases, so a track of fitted axes gates tighter than one of blob centres). A track also
+// holds a detection that the gate of one of its own detections holds (with that detection's sigma and bias):
+// what was seen where the track was once seen is the track, even after closer views moved its fused
+// position (a region cut by the image border, whose centre moves with the view). A detection that no track
+// holds opens a new one; the detections of one image are associated one to one. A track is closed once, as
+// grasped or refused (with the reason), and a closed track is never opened again: a detection it holds is
+// known.
 #pragma once
 
 #include <Eigen/Core>
@@ -39,7 +42,8 @@ struct Track {
   int views = 0;
   int attempts = 0;  // times it was opened for processing
   TrackStatus status = TrackStatus::Seen;
-  std::string reason;  // grasped / refused: why
+  std::string reason;           // grasped / refused: why
+  std::vector<Detection> seen;  // every detection added or fused, in order
   bool closed() const { return status == TrackStatus::Grasped || status == TrackStatus::Refused; }
 };
 
@@ -55,7 +59,8 @@ class ObjectMemory {
 
   // The track that holds `d` (nearest by normalized distance), or -1.
   int associate(const Detection& d) const;
-  // Whether `d` is held by a track and by how much (the gate's margin, m; < 0: outside).
+  // Whether `d` is held by a track and by how much (the gate's margin, m; < 0: outside): the larger of the
+  // fused position's margin and those of the track's own detections.
   double gate_margin(const Track& t, const Detection& d) const;
   // The detections of one image, associated one to one: two blobs seen at once are two objects, so a track
   // takes at most one of them (pairs by increasing normalized distance); -1 where no free track holds one.
@@ -75,6 +80,13 @@ class ObjectMemory {
   int closed_count() const { return closed_; }
 
  private:
+  // The margin as gate_margin, and the distance normalized by the gate's width (the smaller, over the fused
+  // position and the track's detections): what association ranks by.
+  struct Fit {
+    double margin, score;
+  };
+  Fit fit(const Track& t, const Detection& d) const;
+
   std::vector<Track> tracks_;
   int closed_ = 0;
 };
