@@ -196,9 +196,10 @@ Mission::Impl::Step Mission::Impl::detect() {
     const Eigen::Isometry3d T_camera_world = v.T_est_camera.inverse();
     for (std::size_t i = 0; i < pts->xyz.size(); ++i) {
       if (!pts->valid.empty() && !pts->valid[i]) continue;
-      if (i < blobs->items.size() && cfg.max_region_m > 0) {
-        // A region of the object's colour wider than any object (a reddish table top): never a candidate.
-        // The part in view is a lower bound of its size, whether or not the border cuts it.
+      if (i < blobs->items.size() && blobs->items[i].parts == 1 && cfg.max_region_m > 0) {
+        // One connected region of the object's colour wider than any object (a reddish table top): never a
+        // candidate. The part in view is a lower bound of its size, whether or not the border cuts it. A
+        // blob merged from parts may be two objects near each other: it stays a candidate.
         const cv::Rect& bb = blobs->items[i].bbox;
         const double across = std::max(bb.width, bb.height) * (T_camera_world * pts->xyz[i]).z() / camera.fx;
         if (across > cfg.max_region_m) {

@@ -92,9 +92,10 @@ struct MissionConfig {
                                        // without gaps). Never from the world's shelves (scoring only).
   double object_radius_m = 0.05;       // a blob centre on the object lies within this of its axis
   double object_half_extent_m = 0.15;  // ... a blob cut by the image border or merged from parts: within this
-  double max_region_m = 0.45;  // a blob wider than this in view (its box's longer side at its centre's depth)
-                               // is no object the mission grasps (cans are 8-20 cm long): furniture or floor
-                               // of the object's colour, never opened (0: every blob is a candidate)
+  double max_region_m = 0.45;  // a connected blob wider than this in view (its box's longer side at its
+                               // centre's depth) is no object the mission grasps (cans are 8-20 cm long):
+                               // furniture or floor of the object's colour, never opened (blobs merged from
+                               // parts stay candidates: two objects near each other; 0: every blob is one)
   int max_objects_per_window = 8;    // objects one scan window may open
   double flight_budget_s = 0;        // 0: from the scan (see above)
   double budget_per_window_s = 150;  // the default budget's allowance per scan window
