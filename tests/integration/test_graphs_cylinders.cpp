@@ -495,6 +495,18 @@ static gf::sim::Object red_box(const std::string& id, const Eigen::Vector3d& siz
   return box;
 }
 
+// A red ball resting on the floor at `xy`.
+static gf::sim::Object red_ball(const std::string& id, double radius, const Eigen::Vector2d& xy,
+                                gf::sim::Color color = {200, 30, 25}) {
+  gf::sim::Object ball;
+  ball.id = id;
+  ball.shape = gf::sim::Shape::Sphere;
+  ball.color = color;
+  ball.radius = radius;
+  ball.position = {xy.x(), xy.y(), radius};
+  return ball;
+}
+
 // A generated scene's name in printouts, overlays and GF_DUMP_DIR: <what>_seed<seed>_<i>_standing|_lying.
 static std::string scene_name(const char* what, unsigned seed, int i, bool standing) {
   return std::string(what) + "_seed" + std::to_string(seed) + "_" + std::to_string(i) +
@@ -521,6 +533,14 @@ static Tally over_seeds(std::initializer_list<unsigned> seeds, const char* name,
   }
   std::printf("%s: %d/%d found, %d false\n", name, sum.found, sum.required, sum.false_pos);
   return sum;
+}
+
+// A suite's figures against its bounds: at least `required` cylinders in full view, at least `found` of
+// them found, at most `false_pos` other things reported as cylinders.
+static void expect_figures(const Tally& t, int required, int found, int false_pos) {
+  EXPECT_GE(t.required, required);
+  EXPECT_GE(t.found, found);
+  EXPECT_LE(t.false_pos, false_pos);
 }
 
 // One simulated scene through find_cylinders from a random viewpoint, scored into `t`; with `print`, its
@@ -599,10 +619,10 @@ TEST(FindCylinders, CansTouchingRedBoxes) {
   if (seed_from_env("GF_TOUCH_SEED", "touching", cans_touching_red_boxes)) return;
   const Tally t =
       over_seeds({31, 4242, 977, 1, 2, 3, 4, 5, 6}, "cans touching red boxes", cans_touching_red_boxes);
-  EXPECT_GE(t.required, 150);
-  EXPECT_GE(t.found, 137);    // 65 before faces were taken out, 129 before the gap-parted extent, 132 before
-  EXPECT_LE(t.false_pos, 0);  // outline_fit (4 before), 133 before the trimmed normal turn, 135/3 before
-                              // depth_grow, 2 false before silhouette_check
+  // Found: 65 before faces were taken out, 129 before the gap-parted extent, 132 before outline_fit (4
+  // false before), 133 before the trimmed normal turn, 135/3 before depth_grow, 2 false before
+  // silhouette_check.
+  expect_figures(t, 150, 137, 0);
 }
 
 // Every candidate is considered, however many red things a frame holds: 20 scenes of one small red can
@@ -782,12 +802,8 @@ static Tally red_jars(unsigned seed, bool print) {
     const Eigen::Vector3d size{0.06 + 0.04 * U(rng), 0.06 + 0.04 * U(rng), 0.06 + 0.06 * U(rng)};
     const double box_yaw = 360 * U(rng), a = 2 * 3.14159265358979 * U(rng);
     const gf::sim::Object box = red_box("box", size, box_yaw, {0.25 * std::cos(a), 0.25 * std::sin(a)});
-    gf::sim::Object ball;
-    ball.id = "ball";
-    ball.shape = gf::sim::Shape::Sphere;
-    ball.color = {200, 30, 25};
-    ball.radius = 0.03 + 0.015 * U(rng);
-    ball.position = {-0.25 * std::cos(a), -0.25 * std::sin(a), ball.radius};
+    const gf::sim::Object ball =
+        red_ball("ball", 0.03 + 0.015 * U(rng), {-0.25 * std::cos(a), -0.25 * std::sin(a)});
     w.objects = {body, shoulder, cap, box, ball};
     run_scene(g, w, 600 + unsigned(i), rng, scene_name("jar", seed, i, body.standing), print, t);
   }
@@ -797,9 +813,7 @@ static Tally red_jars(unsigned seed, bool print) {
 TEST(FindCylinders, RedJarsWithARoundedShoulder) {
   if (seed_from_env("GF_JAR_SEED", "red jars", red_jars)) return;
   const Tally t = over_seeds({61, 62, 63}, "red jars", red_jars);
-  EXPECT_GE(t.required, 50);
-  EXPECT_GE(t.found, 68);
-  EXPECT_LE(t.false_pos, 0);
+  expect_figures(t, 50, 68, 0);
 }
 
 TEST(FindCylinders, RedFruitIsNotACylinder) {
@@ -821,9 +835,7 @@ TEST(FindCylinders, RedFruitIsNotACylinder) {
     const Tally t = over_seeds(c.seeds, c.name, [&](unsigned seed, bool print) {
       return red_fruit_around_a_can(seed, print, c.touching);
     });
-    EXPECT_GE(t.required, 50);
-    EXPECT_GE(t.found, c.found);
-    EXPECT_LE(t.false_pos, c.false_pos);
+    expect_figures(t, 50, c.found, c.false_pos);
   }
 }
 
@@ -1043,12 +1055,8 @@ static Tally mixed_tabletops(unsigned seed, bool print) {
       if (place(f)) w.objects.push_back(f);
     }
     if (ball) {
-      gf::sim::Object b;
-      b.id = "ball";
-      b.shape = gf::sim::Shape::Sphere;
-      b.color = {int(170 + 50 * U(rng)), 30, 25};
-      b.radius = 0.025 + 0.025 * U(rng);
-      b.position.z() = b.radius;
+      const gf::sim::Color shade{int(170 + 50 * U(rng)), 30, 25};  // drawn before the radius
+      gf::sim::Object b = red_ball("ball", 0.025 + 0.025 * U(rng), {0, 0}, shade);
       if (place(b)) w.objects.push_back(b);
     }
     if (print)
@@ -1069,7 +1077,5 @@ static Tally mixed_tabletops(unsigned seed, bool print) {
 TEST(FindCylinders, MixedRedTabletops) {
   if (seed_from_env("GF_MIX_SEED", "mixed red tabletops", mixed_tabletops)) return;
   const Tally t = over_seeds({81, 82, 83}, "mixed red tabletops", mixed_tabletops);
-  EXPECT_GE(t.required, 140);
-  EXPECT_GE(t.found, 146);
-  EXPECT_LE(t.false_pos, 6);
+  expect_figures(t, 140, 146, 6);
 }

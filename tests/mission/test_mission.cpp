@@ -31,14 +31,27 @@ gf::sim::Object cylinder(const std::string& id, Eigen::Vector3d p, bool standing
   return o;
 }
 
+// A piece of furniture: a box of `size` centred at `center`, of the default colour.
+gf::sim::Shelf shelf(const Eigen::Vector3d& center, const Eigen::Vector3d& size) {
+  gf::sim::Shelf s;
+  s.center = center;
+  s.size = size;
+  return s;
+}
+
+// An empty world named `file` in reports, with Kinect depth noise.
+gf::sim::World kinect_world(const std::string& file) {
+  gf::sim::World w;
+  w.file = file;
+  w.camera.depth_noise = gf::sim::DepthNoise::Kinect;
+  return w;
+}
+
 // One lying cylinder, a shelf with a cylinder near its edge and one in its middle, a blue box.
 gf::sim::World small_world() {
   gf::sim::World w;
   w.file = "<small world>";
-  gf::sim::Shelf s;
-  s.center = {1.9, 0.2, 0.4};
-  s.size = {0.5, 1.2, 0.8};
-  w.shelves.push_back(s);
+  w.shelves.push_back(shelf({1.9, 0.2, 0.4}, {0.5, 1.2, 0.8}));
   w.objects.push_back(cylinder("lying", {0.6, 0.3, 0.04}, false, 35));
   w.objects.push_back(cylinder("edge", {1.70, -0.1, 0.9}, true));   // 0.05 m from the front edge
   w.objects.push_back(cylinder("middle", {1.90, 0.5, 0.9}, true));  // 0.25 m from every edge
@@ -192,13 +205,8 @@ TEST(MissionStateMachine, RefusedStepsAreRetriedABoundedNumberOfTimes) {
 // beyond d_max) and seen again from every window that follows. It is processed once, and never approached
 // again, with noisy odometry too.
 TEST(MissionMemory, ARefusedObjectIsNeverApproachedAgain) {
-  gf::sim::World w;
-  w.file = "<large shelf>";
-  w.camera.depth_noise = gf::sim::DepthNoise::Kinect;
-  gf::sim::Shelf s;
-  s.center = {1.4, 0.3, 0.4};
-  s.size = {1.6, 1.2, 0.8};
-  w.shelves.push_back(s);
+  gf::sim::World w = kinect_world("<large shelf>");
+  w.shelves.push_back(shelf({1.4, 0.3, 0.4}, {1.6, 1.2, 0.8}));
   w.objects.push_back(cylinder("middle", {1.3, 0.35, 0.9}, true));  // 0.55 m from the nearest edge
   w.objects.push_back(cylinder("lying", {0.3, -0.6, 0.04}, false, 20));
   w.drone.start = {0, 0, 0};
@@ -232,14 +240,9 @@ TEST(MissionMemory, ARefusedObjectIsNeverApproachedAgain) {
 // box on it was processed 4 times (3 revisits, 55 s of flight). Now such a region is never a candidate,
 // the log says why, and the red cylinder on the floor is grasped.
 TEST(MissionMemory, AReddishTableIsNotAnObject) {
-  gf::sim::World w;
-  w.file = "<reddish table>";
-  w.camera.depth_noise = gf::sim::DepthNoise::Kinect;
-  gf::sim::Shelf t;
-  t.center = {1.4, 0.4, 0.225};
-  t.size = {0.95, 1.15, 0.45};
-  t.color = {129, 86, 66};
-  w.shelves.push_back(t);
+  gf::sim::World w = kinect_world("<reddish table>");
+  w.shelves.push_back(shelf({1.4, 0.4, 0.225}, {0.95, 1.15, 0.45}));
+  w.shelves.back().color = {129, 86, 66};
   gf::sim::Object box;
   box.id = "box";
   box.shape = gf::sim::Shape::Box;
@@ -318,13 +321,8 @@ TEST(MissionProperty, EveryMissionOnGeneratedWorldsTerminatesWithoutCollision) {
 // A lying cylinder along x, its centre `gap` from a shelf's face: the body (0.35 m half-width) centred
 // over it would reach into the shelf or within the clearance of it.
 gf::sim::World cylinder_beside_a_shelf(double gap) {
-  gf::sim::World w;
-  w.file = "<cylinder beside a shelf>";
-  w.camera.depth_noise = gf::sim::DepthNoise::Kinect;
-  gf::sim::Shelf s;
-  s.center = {1.6, 0.0, 0.4};
-  s.size = {0.6, 1.2, 0.8};  // face at x = 1.3
-  w.shelves.push_back(s);
+  gf::sim::World w = kinect_world("<cylinder beside a shelf>");
+  w.shelves.push_back(shelf({1.6, 0.0, 0.4}, {0.6, 1.2, 0.8}));  // face at x = 1.3
   w.objects.push_back(cylinder("lying", {1.3 - gap, 0.0, 0.04}, false, 0));
   w.drone.start = {0, 0, 0};
   w.drone.scan_altitude_m = 1.8;
@@ -445,14 +443,9 @@ TEST(MissionSide, ABlockedDescentTakesTheNearestFreePose) {
 TEST(MissionSide, ADescentBlockedByATableGoesOnNearer) {
   gf::sim::World w;
   w.file = "<table under the approach>";
-  gf::sim::Shelf shelf;
-  shelf.center = {1.9, 0.2, 0.4};
-  shelf.size = {0.5, 1.2, 0.8};  // front edge at x = 1.65, top at 0.8 m
-  w.shelves.push_back(shelf);
-  gf::sim::Shelf table;
-  table.center = {0.80, -0.1, 0.325};
-  table.size = {0.50, 0.8, 0.65};  // x from 0.55 to 1.05: under the approach pose (camera at x 0.95)
-  w.shelves.push_back(table);
+  w.shelves.push_back(shelf({1.9, 0.2, 0.4}, {0.5, 1.2, 0.8}));  // front edge at x = 1.65, top at 0.8 m
+  // x from 0.55 to 1.05: under the approach pose (camera at x 0.95)
+  w.shelves.push_back(shelf({0.80, -0.1, 0.325}, {0.50, 0.8, 0.65}));
   w.objects.push_back(cylinder("edge", {1.75, -0.1, 0.9}, true));  // 0.10 m from the front edge
   w.drone.start = {0, 0, 0};
   w.drone.scan_altitude_m = 1.8;

@@ -47,6 +47,19 @@ double line_err(const Cylinder& f, const synth::Cyl& c) {
   return (w - w.dot(c.axis) * c.axis).norm();
 }
 
+// A can of 25-45 mm, 9-15 cm long, standing on the floor at the origin.
+synth::Cyl random_standing_can(std::mt19937& rng) {
+  std::uniform_real_distribution<double> U(0, 1);
+  const double radius = 0.025 + 0.02 * U(rng), length = 0.09 + 0.06 * U(rng);
+  return {{0, 0, length / 2}, Eigen::Vector3d::UnitZ(), radius, length};
+}
+
+// A camera 0.6-1.1 m from `target`, at any azimuth, 0.3-0.9 rad above the floor, looking at it.
+Eigen::Isometry3d random_view(std::mt19937& rng, const Eigen::Vector3d& target) {
+  std::uniform_real_distribution<double> U(0, 1);
+  return synth::camera_at(target, 0.6 + 0.5 * U(rng), 2 * synth::kPi * U(rng), 0.3 + 0.6 * U(rng));
+}
+
 }  // namespace
 
 TEST(DepthGrow, WholeWallBringsBackTheAxisOfAColourBand) {
@@ -57,11 +70,9 @@ TEST(DepthGrow, WholeWallBringsBackTheAxisOfAColourBand) {
   double worst_in = 0, worst_out = 0, sum_in = 0, sum_out = 0, worst_r_in = 0, worst_r_out = 0;
   for (int i = 0; i < 30; ++i) {
     synth::Scene s;
-    const double radius = 0.025 + 0.02 * U(rng), length = 0.09 + 0.06 * U(rng);
-    const synth::Cyl c{{0, 0, length / 2}, Eigen::Vector3d::UnitZ(), radius, length};
+    const synth::Cyl c = random_standing_can(rng);
     s.cylinders.push_back(c);
-    const Eigen::Isometry3d T =
-        synth::camera_at(c.center, 0.6 + 0.5 * U(rng), 2 * synth::kPi * U(rng), 0.3 + 0.6 * U(rng));
+    const Eigen::Isometry3d T = random_view(rng, c.center);
     synth::Render r = synth::render(s, cam, T);
     synth::add_noise(r.depth, -1, 300 + unsigned(i));
     const cv::Mat band = upper_band(r, c, cam, T, 0.4);
@@ -166,13 +177,12 @@ TEST(DepthGrow, AShortBandIsACylinderOnlyWhereItsWallGoesOnInDepth) {
   const Camera cam;
   int cans_kept = 0, balls_refused = 0, balls_unmarked_kept = 0;
   for (int i = 0; i < 30; ++i) {
-    const double radius = 0.025 + 0.02 * U(rng), length = 0.09 + 0.06 * U(rng);
+    const synth::Cyl c = random_standing_can(rng);
+    const double radius = c.radius, length = c.length;
     const double band = 2 * std::sqrt(2 * 1.4 * radius * 0.006);
     synth::Scene s;
-    const synth::Cyl c{{0, 0, length / 2}, Eigen::Vector3d::UnitZ(), radius, length};
     s.cylinders.push_back(c);
-    const Eigen::Isometry3d T =
-        synth::camera_at(c.center, 0.6 + 0.5 * U(rng), 2 * synth::kPi * U(rng), 0.3 + 0.6 * U(rng));
+    const Eigen::Isometry3d T = random_view(rng, c.center);
     synth::Render r = synth::render(s, cam, T);
     synth::add_noise(r.depth, -1, 500 + unsigned(i));
     Cylinder fit = synth::fit_of(c);  // the can's top 0.8 x band: a short red band of its label
@@ -187,8 +197,7 @@ TEST(DepthGrow, AShortBandIsACylinderOnlyWhereItsWallGoesOnInDepth) {
     synth::Scene b;
     const synth::Sphere ball{{0, 0, radius}, radius};
     b.spheres.push_back(ball);
-    const Eigen::Isometry3d Tb =
-        synth::camera_at(ball.center, 0.6 + 0.5 * U(rng), 2 * synth::kPi * U(rng), 0.3 + 0.6 * U(rng));
+    const Eigen::Isometry3d Tb = random_view(rng, ball.center);
     synth::Render rb = synth::render(b, cam, Tb);
     synth::add_noise(rb.depth, -1, 700 + unsigned(i));
     Cylinder cap = fit;  // a cylinder through the ball's centre across the view: its band a great circle's

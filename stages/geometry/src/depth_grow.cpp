@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -219,19 +220,17 @@ Cylinder grow_on_depth(const Cylinder& cylinder, const cv::Mat& depth, const Cam
   // can's wall goes on in depth past its colour; a ball's surface curls away from the band.
   if (out.valid && cylinder.sphere_band_m > 0 &&
       (!rep.unchanged.empty() || rep.wall_length_m < cylinder.sphere_band_m)) {
+    char wall[64];
+    std::snprintf(wall, sizeof wall, "its wall in depth goes on only %.1f mm", 1e3 * rep.wall_length_m);
+    const std::string why = rep.unchanged.empty()
+                                ? std::string(wall)
+                                : "no wall in depth goes on past it (" + rep.unchanged + ")";
     char buf[320];
-    if (rep.unchanged.empty())
-      std::snprintf(
-          buf, sizeof buf,
-          "a band %.1f mm long that a sphere explains as well (a sphere holds up to %.1f mm of it), and "
-          "its wall in depth goes on only %.1f mm: a ball's cap, not a cylinder",
-          1e3 * cylinder.length_m, 1e3 * cylinder.sphere_band_m, 1e3 * rep.wall_length_m);
-    else
-      std::snprintf(
-          buf, sizeof buf,
-          "a band %.1f mm long that a sphere explains as well (a sphere holds up to %.1f mm of it), and "
-          "no wall in depth goes on past it (%s): a ball's cap, not a cylinder",
-          1e3 * cylinder.length_m, 1e3 * cylinder.sphere_band_m, rep.unchanged.c_str());
+    std::snprintf(
+        buf, sizeof buf,
+        "a band %.1f mm long that a sphere explains as well (a sphere holds up to %.1f mm of it), and "
+        "%s: a ball's cap, not a cylinder",
+        1e3 * cylinder.length_m, 1e3 * cylinder.sphere_band_m, why.c_str());
     out = cylinder;
     out.valid = false;
     out.reason = buf;
