@@ -971,7 +971,7 @@ static Tally mixed_tabletops(unsigned seed, bool print) {
   for (int i = 0; i < 30; ++i) {
     gf::sim::World w;
     w.camera.depth_jitter_ms = 0;
-    // What is placed: footprints (a jar's spans its shoulder and cap), each with the objects it places.
+    // The footprints placed so far (yawed boxes; a jar's spans its shoulder and cap).
     struct Placed {
       Eigen::Vector3d c, h;
       double yaw;
