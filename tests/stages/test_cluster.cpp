@@ -172,8 +172,9 @@ TEST(Cluster, GeometryPluginContracts) {
   loader.add_search_path(GF_BINARY_DIR "/plugins");
   const LoadedPlugin& p = loader.load("geometry");
   const std::vector<std::string> expected = {
-      "back_project", "centroid",  "masked_cloud",  "cylinder_ransac", "plane_ransac", "plane_contour",
-      "cluster",      "depth_cut", "tangent_faces", "outline_fit",     "depth_grow",   "silhouette_check"};
+      "back_project",  "centroid",         "masked_cloud", "cylinder_ransac", "plane_ransac",
+      "plane_contour", "cluster",          "depth_cut",    "tangent_faces",   "outline_fit",
+      "depth_grow",    "silhouette_check", "support_cut"};
   for (const auto& name : expected) {
     const StageEntry* e = reg.find(name);
     ASSERT_NE(e, nullptr) << name;

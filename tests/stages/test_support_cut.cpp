@@ -1,0 +1,230 @@
+// support_cut (stages/geometry/support_cut.hpp): the flat surfaces larger than any object go from a colour
+// mask, what stands or lies on them stays. On simulated frames with Kinect noise (the simulator's object
+// ids give each pixel's truth), from random views 0.9-1.5 m away:
+// - red objects alone (cans, boxes, balls at least 5 cm apart on a grey floor) come back untouched;
+// - on a red table or floor of a random reddish colour, the support's pixels go and the cans and the box
+//   on it keep theirs;
+// - bad input is refused with both sizes named.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+#include "graspflow/stages/geometry/support_cut.hpp"
+#include "graspflow/stages/sim/camera_path.hpp"
+#include "graspflow/stages/sim/simulator.hpp"
+#include "graspflow/stages/vision/blob_detect.hpp"
+#include "graspflow/stages/vision/hsv_threshold.hpp"
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// detect_red.json's front end: the red window, its blobs merged within 15 px.
+struct Red {
+  cv::Mat mask;
+  gf::Blobs blobs;
+};
+Red red_of(const cv::Mat& rgb) {
+  gf::vision::HsvConfig hc;
+  hc.hue = {170, 10};
+  hc.saturation = {120, 255};
+  hc.value = {50, 255};
+  Red r;
+  r.mask = gf::vision::HsvThreshold(hc).apply(rgb);
+  gf::vision::BlobConfig bc;
+  bc.max_blobs = 64;
+  r.blobs = gf::vision::blob_detect(r.mask, bc);
+  return r;
+}
+
+// A view of the point `target` from 0.9-1.5 m, 30-89 deg above the horizon.
+Eigen::Isometry3d random_view(std::mt19937& rng, const Eigen::Vector3d& target) {
+  std::uniform_real_distribution<double> az(0, 2 * kPi), el(30, 89), dist(0.9, 1.5);
+  const double a = az(rng), e = el(rng) * kPi / 180, d = dist(rng);
+  const Eigen::Vector3d eye =
+      target + d * Eigen::Vector3d(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
+  return gf::sim::look_at(eye, target, Eigen::Vector3d(-std::cos(a), -std::sin(a), 0.0));
+}
+
+gf::sim::Object red_object(const std::string& id, gf::sim::Shape shape, std::mt19937& rng) {
+  std::uniform_real_distribution<double> U(0, 1);
+  gf::sim::Object o;
+  o.id = id;
+  o.shape = shape;
+  o.color = {int(170 + 50 * U(rng)), int(15 + 20 * U(rng)), int(15 + 20 * U(rng))};
+  o.yaw_deg = 360 * U(rng);
+  o.radius = 0.02 + 0.025 * U(rng);
+  o.length = 0.08 + 0.08 * U(rng);
+  o.standing = U(rng) < 0.5;
+  o.size = {0.04 + 0.1 * U(rng), 0.04 + 0.1 * U(rng), 0.04 + 0.1 * U(rng)};
+  const double h = shape == gf::sim::Shape::Box        ? o.size.z() / 2
+                   : shape == gf::sim::Shape::Cylinder ? (o.standing ? o.length / 2 : o.radius)
+                                                       : o.radius;
+  o.position.z() = h;
+  return o;
+}
+
+// The footprint radius of an object (a circle around it on the floor).
+double reach(const gf::sim::Object& o) {
+  if (o.shape == gf::sim::Shape::Box) return 0.5 * std::hypot(o.size.x(), o.size.y());
+  if (o.shape == gf::sim::Shape::Cylinder && !o.standing) return std::hypot(o.length / 2, o.radius);
+  return o.radius;
+}
+
+// Places `o` in the square of half-size `half` around the origin, at least 5 cm from every object placed.
+bool place(gf::sim::Object& o, std::vector<gf::sim::Object>& placed, double half, double top,
+           std::mt19937& rng) {
+  std::uniform_real_distribution<double> U(-1, 1);
+  for (int tries = 0; tries < 200; ++tries) {
+    const Eigen::Vector2d p(U(rng) * (half - reach(o)), U(rng) * (half - reach(o)));
+    bool clear = true;
+    for (const auto& q : placed) clear &= (q.position.head<2>() - p).norm() > reach(q) + reach(o) + 0.05;
+    if (!clear) continue;
+    o.position = {p.x(), p.y(), o.position.z() + top};
+    placed.push_back(o);
+    return true;
+  }
+  return false;
+}
+
+int count(const cv::Mat& ids, const cv::Mat& mask, int32_t id) {
+  int n = 0;
+  for (int v = 0; v < ids.rows; ++v)
+    for (int u = 0; u < ids.cols; ++u) n += ids.at<int32_t>(v, u) == id && mask.at<uchar>(v, u);
+  return n;
+}
+
+}  // namespace
+
+// No blob is longer than max_object_m: the mask comes back as it went in, pixel for pixel.
+TEST(SupportCut, RedObjectsAloneAreUntouched) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(0, 1);
+  int frames = 0, pixels = 0;
+  for (int i = 0; i < 40; ++i) {
+    gf::sim::World w;
+    w.camera.depth_jitter_ms = 0;
+    const int n = 1 + int(4 * U(rng)) % 4;
+    for (int k = 0; k < n; ++k) {
+      const double s = U(rng);
+      const auto shape = s < 0.5   ? gf::sim::Shape::Cylinder
+                         : s < 0.8 ? gf::sim::Shape::Box
+                                   : gf::sim::Shape::Sphere;
+      gf::sim::Object o = red_object(std::string("o").append(std::to_string(k)), shape, rng);
+      place(o, w.objects, 0.3, 0, rng);
+    }
+    gf::sim::Simulator sim(w, 100 + unsigned(i));
+    const gf::sim::Frame f = sim.render(random_view(rng, {0, 0, 0.05}), 1'000'000'000);
+    const Red red = red_of(f.rgb);
+    if (red.blobs.items.empty()) continue;
+    const gf::geometry::SupportCut cut =
+        gf::geometry::support_cut(red.mask, red.blobs, f.depth, sim.camera());
+    EXPECT_EQ(cv::countNonZero(cut.mask != red.mask), 0) << "scene " << i;
+    EXPECT_TRUE(cut.planes.empty()) << "scene " << i;
+    ++frames;
+    pixels += cv::countNonZero(red.mask);
+  }
+  EXPECT_GE(frames, 36);
+  std::printf("%d frames, %d red pixels, none cut\n", frames, pixels);
+}
+
+// A table (or the floor) of a reddish colour inside the red window, with one or two cans standing or lying
+// and sometimes a red box on it: one red region. The support's pixels go, the objects' stay.
+TEST(SupportCut, ASupportGoesAndWhatStandsOnItStays) {
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> U(0, 1);
+  double worst_support = 1, worst_object = 1, worst_height = 0;
+  int scenes = 0;
+  for (int i = 0; i < 40; ++i) {
+    gf::sim::World w;
+    w.camera.depth_jitter_ms = 0;
+    cv::Mat hsv(
+        1, 1, CV_8UC3,
+        cv::Scalar((int(std::lround(16 * U(rng))) + 172) % 180, 130 + 100 * U(rng), 90 + 120 * U(rng))),
+        rgb;
+    cv::cvtColor(hsv, rgb, cv::COLOR_HSV2RGB);
+    const gf::sim::Color shade{rgb.at<cv::Vec3b>(0, 0)[0], rgb.at<cv::Vec3b>(0, 0)[1],
+                               rgb.at<cv::Vec3b>(0, 0)[2]};
+    const bool table = i % 2 == 0;
+    double top = 0, half = 0.3;
+    if (table) {
+      gf::sim::Shelf s;
+      s.size = {0.6 + 0.6 * U(rng), 0.6 + 0.4 * U(rng), 0.35 + 0.45 * U(rng)};
+      s.center = {0, 0, s.size.z() / 2};
+      s.color = shade;
+      w.shelves.push_back(s);
+      top = s.size.z();
+      half = std::min(s.size.x(), s.size.y()) / 2 - 0.06;
+    } else {
+      w.floor.color = shade;
+    }
+    const int cans = 1 + (U(rng) < 0.5);
+    for (int k = 0; k < cans; ++k) {
+      gf::sim::Object can =
+          red_object(std::string("can").append(std::to_string(k)), gf::sim::Shape::Cylinder, rng);
+      place(can, w.objects, half, top, rng);
+    }
+    if (U(rng) < 0.5) {
+      gf::sim::Object box = red_object("box", gf::sim::Shape::Box, rng);
+      place(box, w.objects, half, top, rng);
+    }
+    gf::sim::Simulator sim(w, 200 + unsigned(i));
+    const gf::sim::Frame f = sim.render(random_view(rng, {0, 0, top + 0.05}), 1'000'000'000);
+    const Red red = red_of(f.rgb);
+    const gf::geometry::SupportCut cut =
+        gf::geometry::support_cut(red.mask, red.blobs, f.depth, sim.camera());
+    const int32_t support = table ? gf::sim::shelf_id(0) : gf::sim::kFloorId;
+    const int s_before = count(f.object_ids, red.mask, support),
+              s_after = count(f.object_ids, cut.mask, support);
+    ASSERT_GT(s_before, 20000) << "scene " << i << ": the support fills most of the view";
+    const double gone = 1 - double(s_after) / s_before;
+    worst_support = std::min(worst_support, gone);
+    EXPECT_GE(gone, 0.99) << "scene " << i << ": " << s_after << " of " << s_before << " support pixels left";
+    EXPECT_FALSE(cut.planes.empty());
+    for (std::size_t k = 0; k < w.objects.size(); ++k) {
+      const int before = count(f.object_ids, red.mask, int32_t(k));
+      if (before < 200) continue;  // hidden or off the image
+      const double kept = double(count(f.object_ids, cut.mask, int32_t(k))) / before;
+      worst_object = std::min(worst_object, kept);
+      // What an object loses is the band where it meets the support: within the distance threshold of
+      // the support's plane (1 cm here), where the normal's step reaches the support and mixes the two.
+      const gf::Camera& cam = sim.camera();
+      double highest = 0;
+      for (int v = 0; v < f.depth.rows; ++v)
+        for (int u = 0; u < f.depth.cols; ++u) {
+          const float z = f.depth.at<float>(v, u);
+          if (f.object_ids.at<int32_t>(v, u) != int32_t(k) || !red.mask.at<uchar>(v, u) ||
+              cut.mask.at<uchar>(v, u) || !std::isfinite(z))
+            continue;
+          const Eigen::Vector3d p =
+              f.T_world_camera * Eigen::Vector3d((u - cam.cx) * z / cam.fx, (v - cam.cy) * z / cam.fy, z);
+          highest = std::max(highest, p.z() - top);
+        }
+      worst_height = std::max(worst_height, highest);
+      EXPECT_LE(highest, 0.015) << "scene " << i << ": " << w.objects[k].id << " lost a pixel " << highest
+                                << " m above the support";
+      EXPECT_GE(kept, 0.75) << "scene " << i << ": " << w.objects[k].id << " keeps " << kept << " of "
+                            << before << " px";
+    }
+    ++scenes;
+  }
+  std::printf(
+      "%d scenes: at least %.4f of each support's pixels cut; at least %.3f of each object's kept, none lost "
+      "higher than %.1f mm above the support\n",
+      scenes, worst_support, worst_object, 1000 * worst_height);
+}
+
+TEST(SupportCut, RefusesAMaskAndDepthOfDifferentSizes) {
+  const cv::Mat mask(480, 640, CV_8UC1, cv::Scalar(0)), depth(240, 320, CV_32FC1, cv::Scalar(1.0f));
+  try {
+    gf::geometry::support_cut(mask, gf::Blobs{}, depth, gf::Camera{});
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "support_cut: the mask (640x480) and the depth (320x240) differ in size");
+  }
+}
