@@ -68,9 +68,11 @@ TEST(ShippedGraphs, EveryGraphRuns) {
   const gf::sim::Frame& f = sample_frame(cam);
   auto by_type = gf::testing::graph_inputs(f, cam);
   // Graphs over one candidate (map bodies) take the candidate blobs of the frame.
-  by_type["blobs"] = gf::testing::load_graph("graphs/detect_red.json")
-                         .run({{"rgb", by_type.at("rgb")}}, f.rgb_ts_ns)
-                         .output("blobs");
+  by_type["blobs"] =
+      gf::testing::load_graph("graphs/detect_red.json")
+          .run({{"rgb", by_type.at("rgb")}, {"depth", by_type.at("depth")}, {"camera", by_type.at("camera")}},
+               f.rgb_ts_ns)
+          .output("blobs");
   // Where the object is expected (side_grasp's and side_forward's optional `target`): the first object.
   by_type["point"] = gf::Packet::make(
       gf::WorldPoint{gf::sim::builtin_world("two_cylinders").objects[0].position, true, 1, ""}, f.rgb_ts_ns);

@@ -10,6 +10,7 @@
 #include "graspflow/core/graspflow.hpp"
 #include "graspflow/plugins/types.hpp"
 #include "graspflow/stages/geometry/back_project.hpp"
+#include "graspflow/stages/geometry/support_cut.hpp"
 #include "graspflow/stages/sim/camera_path.hpp"
 #include "graspflow/stages/sim/simulator.hpp"
 #include "graspflow/stages/vision/blob_detect.hpp"
@@ -45,18 +46,26 @@ int main() {
   hc.saturation = {red["saturation"][0], red["saturation"][1]};
   hc.value = {red["value"][0], red["value"][1]};
   gf::vision::HsvThreshold hsv(hc);
-  gf::vision::BlobConfig bc;
-  auto bp = params("detect/blobs");
-  bc.min_area_px = bp.value("min_area_px", bc.min_area_px);
-  bc.merge_distance_px = bp.value("merge_distance_px", bc.merge_distance_px);
-  bc.max_blobs = bp.value("max_blobs", bc.max_blobs);
+  auto blob_config = [&](const std::string& id) {
+    gf::vision::BlobConfig c;
+    auto bp = params(id);
+    c.min_area_px = bp.value("min_area_px", c.min_area_px);
+    c.merge_distance_px = bp.value("merge_distance_px", c.merge_distance_px);
+    c.max_blobs = bp.value("max_blobs", c.max_blobs);
+    return c;
+  };
+  const gf::vision::BlobConfig rc = blob_config("detect/regions"), bc = blob_config("detect/blobs");
+  gf::geometry::SupportCutConfig sc;
+  sc.max_object_m = params("detect/support").value("max_object_m", sc.max_object_m);
   gf::geometry::BackProjectConfig pc;
   pc.window_px = params("centres").value("window_px", pc.window_px);
   (void)nodes;
 
   std::size_t sink = 0;
   auto direct = [&] {
-    cv::Mat mask = hsv.apply(fr.rgb);
+    const cv::Mat red = hsv.apply(fr.rgb);
+    const cv::Mat mask =
+        gf::geometry::support_cut(red, gf::vision::blob_detect(red, rc), fr.depth, cam, sc).mask;
     gf::Blobs b = gf::vision::blob_detect(mask, bc);
     gf::Points p = gf::geometry::back_project(b, fr.depth, cam, T, pc);
     sink += p.xyz.size();
