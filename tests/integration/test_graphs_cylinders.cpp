@@ -543,15 +543,19 @@ static void expect_figures(const Tally& t, int required, int found, int false_po
   EXPECT_LE(t.false_pos, false_pos);
 }
 
-// One simulated scene through find_cylinders from a random viewpoint, scored into `t`; with `print`, its
+// One simulated scene through find_cylinders from a random viewpoint (raised by lift_m), scored into `t`;
+// with `print`, its
 // overlay (build/accuracy/touch/<name>.png) and every refusal (with `overlay`, the overlay alone), and with
 // GF_DUMP_DIR=dir also its frame as a TUM folder dir/<name> (camera.json, rgb, depth, pose), to run
 // `graspflow run
 // --stream` on it. Returns the graph's outputs.
 static gf::Frame run_scene(gf::Graph& g, const gf::sim::World& w, unsigned sim_seed, std::mt19937& rng,
-                           const std::string& name, bool print, Tally& t, bool overlay = false) {
+                           const std::string& name, bool print, Tally& t, bool overlay = false,
+                           double lift_m = 0) {
   gf::sim::Simulator sim(w, sim_seed);
-  const gf::sim::Frame f = sim.render(gf::testing::random_clutter_view(rng), 1'000'000'000);
+  Eigen::Isometry3d view = gf::testing::random_clutter_view(rng);
+  view.pretranslate(Eigen::Vector3d(0, 0, lift_m));  // the scene on a table of that height
+  const gf::sim::Frame f = sim.render(view, 1'000'000'000);
   gf::Frame out = g.run(gf::testing::graph_inputs(f, sim.camera()), f.rgb_ts_ns);
   score(out.output("cylinders").get<gf::PacketList>(), truths(w, f, Eigen::Isometry3d::Identity(), nullptr),
         t, name);
@@ -1078,4 +1082,94 @@ TEST(FindCylinders, MixedRedTabletops) {
   if (seed_from_env("GF_MIX_SEED", "mixed red tabletops", mixed_tabletops)) return;
   const Tally t = over_seeds({81, 82, 83}, "mixed red tabletops", mixed_tabletops);
   expect_figures(t, 140, 146, 6);
+}
+
+// A red surface larger than any object under the cans: a table or the floor of a colour inside
+// detect_red's window (hue within 8 of red, saturation 130-230, value 90-210: reddish wood, a red carpet),
+// with one or two cans (20-45 mm, standing or lying) and sometimes a red box on it, at least 3 cm apart.
+// Each can is one red region with the surface it stands or lies on, with no depth jump where they meet.
+// 30 scenes per seed from random viewpoints with Kinect noise. `max_object_m` is detect_red's: 100 m
+// finds no support (the graph before support_cut).
+static Tally cans_on_red_surfaces(unsigned seed, bool print, const char* max_object_m) {
+  gf::Graph g = gf::testing::load_graph("graphs/find_cylinders.json",
+                                        {std::string("detect.max_object_m=") + max_object_m});
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(0, 1);
+  Tally t;
+  for (int i = 0; i < 30; ++i) {
+    gf::sim::World w;
+    w.camera.depth_jitter_ms = 0;
+    cv::Mat hsv(
+        1, 1, CV_8UC3,
+        cv::Scalar((int(std::lround(16 * U(rng))) + 172) % 180, 130 + 100 * U(rng), 90 + 120 * U(rng))),
+        rgb;
+    cv::cvtColor(hsv, rgb, cv::COLOR_HSV2RGB);
+    const cv::Vec3b c = rgb.at<cv::Vec3b>(0, 0);
+    const gf::sim::Color shade{c[0], c[1], c[2]};
+    const bool table = U(rng) < 0.5;
+    double top = 0;
+    Eigen::Vector2d half(0.3, 0.3);  // where objects may stand (the table's top inset by 6 cm)
+    if (table) {
+      gf::sim::Shelf s;
+      s.size = {0.6 + 0.6 * U(rng), 0.5 + 0.5 * U(rng), 0.35 + 0.45 * U(rng)};
+      s.center = {0, 0, s.size.z() / 2};
+      s.color = shade;
+      w.shelves.push_back(s);
+      top = s.size.z();
+      half = {std::min(0.3, s.size.x() / 2 - 0.06), std::min(0.3, s.size.y() / 2 - 0.06)};
+    } else {
+      w.floor.color = shade;
+    }
+    std::vector<std::pair<Eigen::Vector2d, double>> placed;  // centre, footprint radius
+    auto place = [&](gf::sim::Object& o, double reach) {
+      for (int tries = 0; tries < 200; ++tries) {
+        const Eigen::Vector2d p((2 * U(rng) - 1) * (half.x() - reach), (2 * U(rng) - 1) * (half.y() - reach));
+        if (std::any_of(placed.begin(), placed.end(),
+                        [&](const auto& q) { return (q.first - p).norm() < q.second + reach + 0.03; }))
+          continue;
+        o.position.x() = p.x(), o.position.y() = p.y();
+        o.position.z() += top;
+        placed.push_back({p, reach});
+        return true;
+      }
+      return false;
+    };
+    const int cans = 1 + (U(rng) < 0.5);
+    for (int k = 0; k < cans; ++k) {
+      gf::sim::Object can =
+          red_can(k ? "can1" : "can0", 0.02 + 0.025 * U(rng), 0.08 + 0.08 * U(rng), U(rng) < 0.5);
+      can.yaw_deg = 360 * U(rng);
+      can.position.z() = can.standing ? can.length / 2 : can.radius;
+      if (place(can, can.standing ? can.radius : std::hypot(can.length / 2, can.radius)))
+        w.objects.push_back(can);
+    }
+    if (U(rng) < 0.5) {
+      const Eigen::Vector3d size{0.04 + 0.08 * U(rng), 0.04 + 0.08 * U(rng), 0.04 + 0.1 * U(rng)};
+      gf::sim::Object b = red_box("box", size, 360 * U(rng), {0, 0});
+      if (place(b, 0.5 * std::hypot(size.x(), size.y()))) w.objects.push_back(b);
+    }
+    if (print)
+      std::printf("    support_seed%u_%d: %s RGB %d %d %d, top at %.2f m\n", seed, i,
+                  table ? "table" : "floor", shade[0], shade[1], shade[2], top);
+    run_scene(g, w, 2000 + unsigned(i), rng, "support_seed" + std::to_string(seed) + "_" + std::to_string(i),
+              print, t, false, top);
+  }
+  return t;
+}
+
+// Measured (session 19, seeds 91-93, 90 scenes, 116 cans in full view): without the cut (max_object_m
+// 100 m, as before support_cut) 27 found, 0 false: a can is found only where the view shows it apart from
+// the surface (a can whose region reaches the image border with the surface is refused with the border's
+// verdict). With the cut: 116 found, 4 false, each a red box of 4-12 cm on the table fitted as a cylinder
+// (the small-box weakness of MixedRedTabletops). Seeds nobody looked at while building, 94-97 and
+// 7201-7202: 206/208 found, 1 false. GF_SUPPORT_SEED=n runs one other seed, prints every refusal and writes
+// each scene's overlay to build/accuracy/touch/.
+TEST(FindCylinders, CansOnRedSurfaces) {
+  auto cut = [](unsigned seed, bool print) { return cans_on_red_surfaces(seed, print, "0.3"); };
+  auto uncut = [](unsigned seed, bool print) { return cans_on_red_surfaces(seed, print, "100"); };
+  if (seed_from_env("GF_SUPPORT_SEED", "cans on red surfaces", cut)) return;
+  const Tally before = over_seeds({91, 92, 93}, "cans on red surfaces, no support cut", uncut);
+  const Tally t = over_seeds({91, 92, 93}, "cans on red surfaces", cut);
+  EXPECT_EQ(before.required, t.required);  // the same scenes
+  expect_figures(t, 110, 116, 4);
 }

@@ -8,9 +8,15 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
+#include <memory>
 #include <optional>
+#include <random>
+#include <stdexcept>
 #include <string_view>
+
+#include <opencv2/imgproc.hpp>
 
 #include "graspflow/mission/mission.hpp"
 #include "graspflow/stages/sim/world.hpp"
@@ -233,12 +239,36 @@ TEST(MissionMemory, ARefusedObjectIsNeverApproachedAgain) {
   }
 }
 
+// The shipped graphs without the support cut: a copy of graphs/ whose support_cut finds no support (no
+// flat surface spans 100 m), loaded once.
+static Perception& perception_without_support_cut() {
+  static std::unique_ptr<Perception> per = [] {
+    const std::filesystem::path dir =
+        std::filesystem::path(::testing::TempDir()) / "graphs_without_support_cut";
+    std::filesystem::remove_all(dir);
+    std::filesystem::copy(GF_SOURCE_DIR "/graphs", dir);
+    std::string red;
+    {
+      std::ifstream in(dir / "detect_red.json");
+      red.assign(std::istreambuf_iterator<char>(in), {});
+    }
+    const std::string key = "\"max_object_m\": 0.3";
+    if (red.find(key) == std::string::npos) throw std::runtime_error("detect_red.json has no " + key);
+    red.replace(red.find(key), key.size(), "\"max_object_m\": 100");
+    std::ofstream(dir / "detect_red.json") << red;
+    return std::make_unique<Perception>(env().loader, dir.string());
+  }();
+  return *per;
+}
+
 // A table whose brown falls inside detect_red's window (RGB 129, 86, 66: hue 9.5 of 180, saturation 125,
 // inside [170, 10] x [120, 255]; world 12 of seed 20261224, where this was found, has such a table with a
 // red box on it) is a red region wider than any object. Before max_region_m, every scan window that saw
 // part of it opened a new track somewhere on its top, cut differently by the image border each time: the
 // box on it was processed 4 times (3 revisits, 55 s of flight). Now such a region is never a candidate,
-// the log says why, and the red cylinder on the floor is grasped.
+// the log says why, and the red cylinder on the floor is grasped. The shipped graphs take this table's
+// flat faces out of the mask before (support_cut, ACanOnAReddishTableIsFound): max_region_m is tested here
+// without that cut, as it stands for a red surface that is not flat.
 TEST(MissionMemory, AReddishTableIsNotAnObject) {
   gf::sim::World w = kinect_world("<reddish table>");
   w.shelves.push_back(shelf({1.4, 0.4, 0.225}, {0.95, 1.15, 0.45}));
@@ -258,7 +288,7 @@ TEST(MissionMemory, AReddishTableIsNotAnObject) {
     MissionConfig cfg;
     cfg.seed = 3;
     cfg.max_region_m = max_region;
-    MissionReport r = Mission(w, cfg, *env().per).run();
+    MissionReport r = Mission(w, cfg, perception_without_support_cut()).run();
     SCOPED_TRACE(max_region);
     EXPECT_EQ(count(r.log, "LAND", "DONE"), 1);
     EXPECT_EQ(r.collisions, 0);
@@ -277,6 +307,18 @@ TEST(MissionMemory, AReddishTableIsNotAnObject) {
                   int(r.objects.size()), r.revisits, r.flight_time_s);
     }
   }
+  // With the cut (the shipped graphs) the table's faces are out of the mask: no revisit without
+  // max_region_m either.
+  {
+    MissionConfig cfg;
+    cfg.seed = 3;
+    cfg.max_region_m = 0;
+    const MissionReport r = Mission(w, cfg, *env().per).run();
+    EXPECT_EQ(r.revisits, 0);
+    EXPECT_EQ(r.collisions, 0);
+    ASSERT_NE(find(r, "lying"), nullptr);
+    EXPECT_TRUE(find(r, "lying")->grasped) << find(r, "lying")->reason;
+  }
   // Where it was found (3 revisits), and world 25 of seed 4711, whose reddish table seen from the first
   // scan window is narrower than max_region_m, cut by the border: its track moved with the closer views,
   // and the window's next look opened a new one (1 revisit) until the track kept its detections
@@ -286,6 +328,77 @@ TEST(MissionMemory, AReddishTableIsNotAnObject) {
     const MissionReport r = Mission(found, MissionConfig{}, *env().per).run();
     EXPECT_EQ(r.revisits, 0) << found.file;
     EXPECT_EQ(r.collisions, 0) << found.file;
+  }
+}
+
+// A red can on a reddish table is one red region with it: the table's flat faces, wider than any object,
+// are taken out of the mask (support_cut in detect_red.json) and the can is a region of its own. Without
+// the cut (a support no object can span is never found: max_object_m 100 m) the region is wider than
+// max_region_m and the can is never a candidate. The built table: a can standing 8 cm from its edge (a side
+// grasp) and one lying on its top (a top grasp). Then 6 tables drawn at random (size, height, yaw, a colour
+// of the red window, the can standing near an edge or lying anywhere on the top), with the cut only.
+TEST(MissionMemory, ACanOnAReddishTableIsFound) {
+  auto fly = [](const gf::sim::World& w, Perception& per, const std::string& what) {
+    MissionConfig cfg;
+    cfg.seed = 3;
+    MissionReport r = Mission(w, cfg, per).run();
+    EXPECT_EQ(count(r.log, "LAND", "DONE"), 1) << what;
+    EXPECT_EQ(r.collisions, 0) << what;
+    EXPECT_EQ(r.revisits, 0) << what;
+    return r;
+  };
+  auto expect_grasped = [](const MissionReport& r, bool standing, const std::string& what) {
+    const ObjectReport* can = find(r, "can");
+    ASSERT_NE(can, nullptr) << what;
+    EXPECT_TRUE(can->grasped) << what << ": " << can->reason;
+    EXPECT_EQ(can->decision, standing ? "side" : "top") << what;
+    const double err = (can->grasp_point - can->truth).norm();
+    EXPECT_LT(err, 0.02) << what;
+    std::printf("%s: %s grasp, %.1f mm from its centre\n", what.c_str(), can->decision.c_str(), 1000 * err);
+  };
+  for (bool standing : {true, false}) {
+    gf::sim::World w = kinect_world("<can on a reddish table>");
+    w.shelves.push_back(shelf({1.4, 0.4, 0.225}, {0.95, 1.15, 0.45}));
+    w.shelves.back().color = {129, 86, 66};
+    w.objects.push_back(standing ? cylinder("can", {1.4 - 0.475 + 0.08, 0.3, 0.45 + 0.1}, true)
+                                 : cylinder("can", {1.4, 0.4, 0.45 + 0.04}, false, 30));
+    w.drone.start = {0, 0, 0};
+    w.drone.scan_altitude_m = 1.6;
+    w.drone.scan_area = {0.2, -1.0, 2.4, 1.4};
+    const std::string what = std::string(standing ? "standing" : "lying") + " can on the built table";
+    const MissionReport uncut = fly(w, perception_without_support_cut(), what + ", no cut");
+    EXPECT_TRUE(find(uncut, "can") == nullptr || !find(uncut, "can")->grasped) << what;
+    expect_grasped(fly(w, *env().per, what), standing, what);
+  }
+  std::mt19937 rng(19);
+  std::uniform_real_distribution<double> U(0, 1);
+  for (int k = 0; k < 6; ++k) {
+    gf::sim::World w = kinect_world("<can on a random reddish table>");
+    const Eigen::Vector3d size{0.7 + 0.5 * U(rng), 0.7 + 0.5 * U(rng), 0.35 + 0.3 * U(rng)};
+    w.shelves.push_back(shelf({1.4, 0.2, size.z() / 2}, size));
+    cv::Mat hsv(
+        1, 1, CV_8UC3,
+        cv::Scalar((int(std::lround(16 * U(rng))) + 172) % 180, 130 + 100 * U(rng), 90 + 120 * U(rng))),
+        rgb;
+    cv::cvtColor(hsv, rgb, cv::COLOR_HSV2RGB);  // inside detect_red's window
+    w.shelves.back().color = {rgb.at<cv::Vec3b>(0, 0)[0], rgb.at<cv::Vec3b>(0, 0)[1],
+                              rgb.at<cv::Vec3b>(0, 0)[2]};
+    const bool standing = k % 2 == 0;
+    // Standing: 6-10 cm in from the edge facing the drone's start (-x); lying: anywhere on the top, 15 cm
+    // clear of the edges.
+    const Eigen::Vector3d p = standing
+                                  ? Eigen::Vector3d(1.4 - size.x() / 2 + 0.06 + 0.04 * U(rng),
+                                                    0.2 + (U(rng) - 0.5) * (size.y() - 0.3), size.z() + 0.1)
+                                  : Eigen::Vector3d(1.4 + (U(rng) - 0.5) * (size.x() - 0.3),
+                                                    0.2 + (U(rng) - 0.5) * (size.y() - 0.3), size.z() + 0.04);
+    w.objects.push_back(cylinder("can", p, standing, 360 * U(rng)));
+    w.drone.start = {0, 0, 0};
+    w.drone.scan_altitude_m = 1.6;
+    w.drone.scan_area = {0.2, -1.0, 2.4, 1.4};
+    const auto& c = w.shelves.back().color;
+    const std::string what = "table " + std::to_string(k) + " (RGB " + std::to_string(c[0]) + " " +
+                             std::to_string(c[1]) + " " + std::to_string(c[2]) + ")";
+    expect_grasped(fly(w, *env().per, what), standing, what);
   }
 }
 
