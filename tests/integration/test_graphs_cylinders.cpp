@@ -22,6 +22,7 @@
 #include "graspflow/stages/io/tum_writer.hpp"
 #include "graspflow/stages/sim/camera_path.hpp"
 #include "graspflow/stages/sim/world_gen.hpp"
+#include "red_window.hpp"
 #include "scenes.hpp"
 
 namespace {
@@ -1099,13 +1100,7 @@ static Tally cans_on_red_surfaces(unsigned seed, bool print, const char* max_obj
   for (int i = 0; i < 30; ++i) {
     gf::sim::World w;
     w.camera.depth_jitter_ms = 0;
-    cv::Mat hsv(
-        1, 1, CV_8UC3,
-        cv::Scalar((int(std::lround(16 * U(rng))) + 172) % 180, 130 + 100 * U(rng), 90 + 120 * U(rng))),
-        rgb;
-    cv::cvtColor(hsv, rgb, cv::COLOR_HSV2RGB);
-    const cv::Vec3b c = rgb.at<cv::Vec3b>(0, 0);
-    const gf::sim::Color shade{c[0], c[1], c[2]};
+    const gf::sim::Color shade = gf::test::random_red_window_color(rng);
     const bool table = U(rng) < 0.5;
     double top = 0;
     Eigen::Vector2d half(0.3, 0.3);  // where objects may stand (the table's top inset by 6 cm)

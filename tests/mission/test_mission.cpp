@@ -16,11 +16,10 @@
 #include <stdexcept>
 #include <string_view>
 
-#include <opencv2/imgproc.hpp>
-
 #include "graspflow/mission/mission.hpp"
 #include "graspflow/stages/sim/world.hpp"
 #include "graspflow/stages/sim/world_gen.hpp"
+#include "red_window.hpp"
 
 using namespace gf::mission;
 
@@ -331,6 +330,30 @@ TEST(MissionMemory, AReddishTableIsNotAnObject) {
   }
 }
 
+// The grasp planned must not be on an object processed before. World 71 of seed 606 (noisy odometry, the
+// campaign's mission seed), a campaign seed first flown in session 19: a can standing 0.18 m behind one
+// grasped before, on the same shelf. Approached from the side, the forward view fits the can grasped
+// before, in front of it, and that point lies inside the gate of the track being processed (a track holds
+// every place it was seen, and one of its scan views had taken the neighbour's blob). It was grasped
+// again: 1 revisit. Now the plan is refused when the memory associates its point with a track processed
+// before (as CLASSIFY does with the centroid), and the can behind is marked not graspable.
+TEST(MissionMemory, AGraspIsNeverPlannedOnAnObjectProcessedBefore) {
+  const gf::sim::World w = gf::sim::generate_world(606, 71);
+  MissionConfig cfg;
+  cfg.drone.odometry = Odometry::Noisy;
+  cfg.seed = 606 * 100003ull + 71;
+  const MissionReport r = Mission(w, cfg, *env().per).run();
+  EXPECT_EQ(r.revisits, 0) << w.file;
+  EXPECT_EQ(r.collisions, 0) << w.file;
+  EXPECT_EQ(count(r.log, "LAND", "DONE"), 1);
+  EXPECT_TRUE(std::any_of(r.log.begin(), r.log.end(), [](const std::string& l) {
+    return l.find("grasped before: an object processed before") != std::string::npos;
+  }));
+  int grasped = 0;
+  for (const auto& o : r.objects) grasped += o.grasped;
+  EXPECT_EQ(grasped, 4);
+}
+
 // A red can on a reddish table is one red region with it: the table's flat faces, wider than any object,
 // are taken out of the mask (support_cut in detect_red.json) and the can is a region of its own. Without
 // the cut (a support no object can span is never found: max_object_m 100 m) the region is wider than
@@ -376,13 +399,7 @@ TEST(MissionMemory, ACanOnAReddishTableIsFound) {
     gf::sim::World w = kinect_world("<can on a random reddish table>");
     const Eigen::Vector3d size{0.7 + 0.5 * U(rng), 0.7 + 0.5 * U(rng), 0.35 + 0.3 * U(rng)};
     w.shelves.push_back(shelf({1.4, 0.2, size.z() / 2}, size));
-    cv::Mat hsv(
-        1, 1, CV_8UC3,
-        cv::Scalar((int(std::lround(16 * U(rng))) + 172) % 180, 130 + 100 * U(rng), 90 + 120 * U(rng))),
-        rgb;
-    cv::cvtColor(hsv, rgb, cv::COLOR_HSV2RGB);  // inside detect_red's window
-    w.shelves.back().color = {rgb.at<cv::Vec3b>(0, 0)[0], rgb.at<cv::Vec3b>(0, 0)[1],
-                              rgb.at<cv::Vec3b>(0, 0)[2]};
+    w.shelves.back().color = gf::test::random_red_window_color(rng);  // inside detect_red's window
     const bool standing = k % 2 == 0;
     // Standing: 6-10 cm in from the edge facing the drone's start (-x); lying: anywhere on the top, 15 cm
     // clear of the edges.

@@ -12,13 +12,12 @@
 #include <random>
 #include <stdexcept>
 
-#include <opencv2/imgproc.hpp>
-
 #include "graspflow/stages/geometry/support_cut.hpp"
 #include "graspflow/stages/sim/camera_path.hpp"
 #include "graspflow/stages/sim/simulator.hpp"
 #include "graspflow/stages/vision/blob_detect.hpp"
 #include "graspflow/stages/vision/hsv_threshold.hpp"
+#include "red_window.hpp"
 
 namespace {
 
@@ -143,13 +142,7 @@ TEST(SupportCut, ASupportGoesAndWhatStandsOnItStays) {
   for (int i = 0; i < 40; ++i) {
     gf::sim::World w;
     w.camera.depth_jitter_ms = 0;
-    cv::Mat hsv(
-        1, 1, CV_8UC3,
-        cv::Scalar((int(std::lround(16 * U(rng))) + 172) % 180, 130 + 100 * U(rng), 90 + 120 * U(rng))),
-        rgb;
-    cv::cvtColor(hsv, rgb, cv::COLOR_HSV2RGB);
-    const gf::sim::Color shade{rgb.at<cv::Vec3b>(0, 0)[0], rgb.at<cv::Vec3b>(0, 0)[1],
-                               rgb.at<cv::Vec3b>(0, 0)[2]};
+    const gf::sim::Color shade = gf::test::random_red_window_color(rng);
     const bool table = i % 2 == 0;
     double top = 0, half = 0.3;
     if (table) {

@@ -164,6 +164,13 @@ struct Mission::Impl {
   double track_gate_margin(const Eigen::Vector3d& p, const View& v) const {
     return memory.gate_margin(memory.track(cur_track), detection(p, v, cfg.object_radius_m));
   }
+  // The track processed before (grasped or refused) that a point seen in `v` belongs to, when the memory
+  // associates it with that track rather than with the one being processed; -1 when none. A track's gate
+  // holds every place it was seen, so an object near one processed before may lie inside both gates.
+  int processed_track_at(const Eigen::Vector3d& p, const View& v) const {
+    const int k = memory.associate(detection(p, v, cfg.object_radius_m));
+    return k >= 0 && k != cur_track && memory.track(k).closed() ? k : -1;
+  }
   void open_object(int track);
   Step retry(State again, const std::string& why);
   Step refuse(const std::string& why);

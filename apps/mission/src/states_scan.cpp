@@ -280,12 +280,10 @@ Mission::Impl::Step Mission::Impl::classify() {
   const auto* g = output<gf::Grasp>(v.out, "grasp");
   if (cen && cen->valid) {
     // Seen from close: if this is an object processed before (its scan detection was off), leave it.
-    Detection det = detection(cen->p, v, cfg.object_radius_m);
-    int k = memory.associate(det);
-    if (k >= 0 && k != cur_track && memory.track(k).closed())
+    if (const int k = processed_track_at(cen->p, v); k >= 0)
       return refuse(fmt("the object in view at %s is track %d, %s before (%s)", vec3(cen->p).c_str(), k,
                         to_string(memory.track(k).status), memory.track(k).reason.c_str()));
-    memory.fuse(cur_track, det);
+    memory.fuse(cur_track, detection(cen->p, v, cfg.object_radius_m));
     target = cen->p;
     identify(cen->p);
     if (!cur.have_initial) cur.initial_centroid = cen->p, cur.have_initial = true;

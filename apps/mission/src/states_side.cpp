@@ -285,6 +285,12 @@ Mission::Impl::Step Mission::Impl::side_plan() {
             fmt("the cylinder in view at %s is not track %d (%.2f m outside its gate): another object "
                 "in front of it or beside it",
                 vec3(g.point).c_str(), cur_track, -m);
+      } else if (const int k = processed_track_at(g.point, v); k >= 0) {
+        g.mode = gf::Grasp::None;
+        g.reason =
+            fmt("the cylinder in view at %s is track %d, %s before: an object processed before in "
+                "front of track %d or beside it",
+                vec3(g.point).c_str(), k, to_string(memory.track(k).status), cur_track);
       }
     }
     if (g.mode == gf::Grasp::Side)

@@ -34,6 +34,12 @@ Mission::Impl::Step Mission::Impl::top_plan() {
       if (f.refusal.empty()) f.refusal = "verify refused: " + ver->reason;
     } else if (!g || g->mode != gf::Grasp::Top) {
       if (f.refusal.empty()) f.refusal = "no top grasp: " + (g ? g->reason : std::string("no plan"));
+    } else if (const int k = processed_track_at(g->point, v); k >= 0) {
+      if (f.refusal.empty())
+        f.refusal =
+            fmt("the cylinder in view at %s is track %d, %s before: an object processed before "
+                "beside track %d",
+                vec3(g->point).c_str(), k, to_string(memory.track(k).status), cur_track);
     } else {
       f.add(*g);
       if (cyl && cyl->valid) {
