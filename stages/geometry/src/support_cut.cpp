@@ -17,7 +17,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// A blob pixel with depth: where it is in the blob's box and its camera-frame point.
+// A blob pixel with depth: its image coordinates and its camera-frame point.
 struct Pixel {
   int u, v;  // image coordinates
   Eigen::Vector3d p;

@@ -2,13 +2,14 @@
 // floor or a wall of the object's colour), so that an object standing or lying on one becomes a region of
 // its own instead of a part of the surface's region.
 //
-// Per blob whose box, at the median depth of its pixels, is longer than max_object_m (no other blob is
-// touched: an object is never cut):
+// Per blob whose box, at the median depth of about 100 of its mask pixels, is longer than max_object_m (no
+// other blob is touched: an object no larger than that is never cut):
 // 1. A plane is fitted (3-point RANSAC + least squares, plane_fit.hpp) on the blob's pixels with depth.
 // 2. Its pixels: within max(distance_threshold_m, distance_per_m2 x z^2) of the plane (the Kinect's
-//    disparity step grows with z^2) and with a depth normal within normal_angle_deg of the plane's. The
-//    normal test keeps an object's wall where it meets the support: a standing can's wall is 90 deg from
-//    the table's normal, a lying can's lower wall more than 90 deg.
+//    disparity step grows with z^2) and with a depth normal within normal_angle_deg of the plane's, both
+//    facing the camera. The normal test keeps an object's wall where it meets the support: a standing
+//    can's wall is 90 deg from the table's normal, a lying can's lower wall faces down, away from it.
+//    Connected pieces are found after a 5 x 5 dilation (a real sensor leaves a support's pixels speckled).
 // 3. A connected piece of them is a support when it spans more than max_object_m along its principal
 //    direction in the plane (2nd to 98th percentile): only a surface larger than any object can. Coplanar
 //    faces of several objects (box tops of one height, a can's lid beside them) are pieces of their own,
@@ -16,9 +17,10 @@
 // 4. Again on what is left, up to max_planes fits per blob (a table top and two of its sides).
 // 5. A pixel of such a blob without depth goes with the nearest pixel with depth (a face seen at a grazing
 //    angle has none).
-// 6. What the threshold or the normal test left of a support is cleared too: its edges, where the normal
-//    mixes two faces (what is left of the blob is opened with a disc of min_width_m at the blob's depth, so
-//    strips narrower than that go), and specks (pieces of what is left below min_keep_px).
+// 6. What the normal test left of a support is cleared too: its edges, where the normal mixes two faces
+//    (pixels within a support plane's threshold in strips narrower than min_width_m at the blob's depth: an
+//    opening with a disc of that size takes them, and nothing else), and specks (pieces of what is left
+//    of the blob below min_keep_px).
 // Pixels outside every blob are kept as they are.
 #pragma once
 
