@@ -146,6 +146,41 @@ TEST(ObjectMemory, TwoBlobsOfOneImageNeverJoinOneTrack) {
   EXPECT_EQ(rev[1], -1);
 }
 
+// One to one, the detection nearer where a track was seen keeps it. World 17 of seed 1225 (first flown in
+// session 19): a scan window saw a can and a box beside it as one blob merged from parts (its bound the
+// object's half extent, 0.15 m); the track it opened was then seen from close at the can, and refused. A
+// later window saw the two apart: by distance normalized by the gate's width, the box's blob (merged again,
+// so a wide gate) lay nearer that track than the can's whole blob, took it, and the can opened a new track,
+// approached and left as the can processed before (1 revisit). By distance the can is 3 cm from where the
+// track was seen from close and the box 6 cm from its merged first view: the can keeps the track. And the
+// other way round (world 13 of seed 2718, noisy): a merged blob opened the track, and the next window saw
+// that blob again 4 cm away beside a neighbour's whole blob 26 cm away, both inside the wide gate; the
+// merged blob keeps it (first ranking the whole blobs gave the track to the neighbour: 1 revisit).
+TEST(ObjectMemory, OneToOneTheDetectionNearerWhereTheTrackWasSeenKeepsIt) {
+  const double s = ObjectMemory::kDepthFloorM;
+  {
+    ObjectMemory mem;
+    const int t = mem.add({{1.123, 0.789, 0.144}, s, 0.15});  // can and box, one merged blob
+    mem.open(t);
+    mem.fuse(t, {{1.008, 0.936, 0.200}, s, 0.05});  // the can, from close
+    mem.close(t, TrackStatus::Refused, "no safe descent to the object");
+    const Detection box{{1.153, 0.741, 0.150}, s, 0.15}, can{{0.981, 0.940, 0.202}, s, 0.05};
+    ASSERT_GT(mem.gate_margin(mem.track(t), box), 0);  // both lie inside the track's gates
+    ASSERT_GT(mem.gate_margin(mem.track(t), can), 0);
+    EXPECT_EQ(mem.associate_view({box, can}), (std::vector<int>{-1, t}));
+    EXPECT_EQ(mem.associate_view({can, box}), (std::vector<int>{t, -1}));
+  }
+  {
+    ObjectMemory mem;
+    const double n = 0.027;  // noisy odometry's sigma at the scan altitude
+    const int t = mem.add({{2.787, 0.787, 1.043}, n, 0.15});
+    const Detection again{{2.758, 0.745, 1.192}, n, 0.15}, neighbour{{2.638, 0.560, 1.10}, n, 0.05};
+    ASSERT_GT(mem.gate_margin(mem.track(t), neighbour), 0);
+    EXPECT_EQ(mem.associate_view({again, neighbour}), (std::vector<int>{t, -1}));
+    EXPECT_EQ(mem.associate_view({neighbour, again}), (std::vector<int>{-1, t}));
+  }
+}
+
 // A track holds what is seen where it was once seen, after closer views moved it: a red region cut by the
 // image border is detected at one place from the scan (its bound the object's half extent), then fused
 // with the centroids of three closer views, each cut differently (0.35-0.42 m on, tight bounds), and

@@ -15,6 +15,7 @@
 #include <random>
 #include <stdexcept>
 #include <string_view>
+#include <tuple>
 
 #include "graspflow/mission/mission.hpp"
 #include "graspflow/stages/sim/world.hpp"
@@ -352,6 +353,17 @@ TEST(MissionMemory, AGraspIsNeverPlannedOnAnObjectProcessedBefore) {
   int grasped = 0;
   for (const auto& o : r.objects) grasped += o.grasped;
   EXPECT_EQ(grasped, 4);
+  // And the two worlds of ObjectMemory.OneToOneTheDetectionNearerWhereTheTrackWasSeenKeepsIt, flown: world
+  // 17 of seed 1225 (perfect) and world 13 of seed 2718 (noisy), 1 revisit each under the earlier rankings.
+  for (const auto& [seed, k, noisy] : {std::tuple<uint64_t, int, bool>{1225, 17, false}, {2718, 13, true}}) {
+    const gf::sim::World found = gf::sim::generate_world(seed, k);
+    MissionConfig c;
+    c.drone.odometry = noisy ? Odometry::Noisy : Odometry::Perfect;
+    c.seed = seed * 100003ull + uint64_t(k);
+    const MissionReport fr = Mission(found, c, *env().per).run();
+    EXPECT_EQ(fr.revisits, 0) << found.file;
+    EXPECT_EQ(fr.collisions, 0) << found.file;
+  }
 }
 
 // A red can on a reddish table is one red region with it: the table's flat faces, wider than any object,

@@ -33,13 +33,14 @@ ObjectMemory::Fit ObjectMemory::fit(const Track& t, const Detection& d) const {
   auto one = [&](const Eigen::Vector3d& p, double var, double bias) {
     const double dist = (p - d.p).head<2>().norm();
     const double width = kGate * std::sqrt(var + d.sigma_m * d.sigma_m) + bias + d.bias_m;
-    return Fit{width - dist, dist / width};
+    return Fit{width - dist, dist / width, dist};
   };
   Fit best = one(t.p, t.var, t.bias_m);
   for (const Detection& s : t.seen) {
     const Fit f = one(s.p, s.sigma_m * s.sigma_m, s.bias_m);
     best.margin = std::max(best.margin, f.margin);
     best.score = std::min(best.score, f.score);
+    best.dist = std::min(best.dist, f.dist);
   }
   return best;
 }
@@ -61,17 +62,17 @@ int ObjectMemory::associate(const Detection& d) const {
 
 std::vector<int> ObjectMemory::associate_view(const std::vector<Detection>& ds) const {
   struct Pair {
-    double score;
+    double dist;
     int det, track;
   };
   std::vector<Pair> pairs;
   for (std::size_t i = 0; i < ds.size(); ++i)
     for (const Track& t : tracks_) {
       const Fit f = fit(t, ds[i]);
-      if (f.margin >= 0) pairs.push_back({f.score, int(i), t.id});
+      if (f.margin >= 0) pairs.push_back({f.dist, int(i), t.id});
     }
   std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
-    return a.score != b.score ? a.score < b.score : a.det != b.det ? a.det < b.det : a.track < b.track;
+    return a.dist != b.dist ? a.dist < b.dist : a.det != b.det ? a.det < b.det : a.track < b.track;
   });
   std::vector<int> out(ds.size(), -1);
   std::vector<char> taken(tracks_.size(), 0);

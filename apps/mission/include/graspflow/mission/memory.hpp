@@ -63,7 +63,9 @@ class ObjectMemory {
   // fused position's margin and those of the track's own detections.
   double gate_margin(const Track& t, const Detection& d) const;
   // The detections of one image, associated one to one: two blobs seen at once are two objects, so a track
-  // takes at most one of them (pairs by increasing normalized distance); -1 where no free track holds one.
+  // takes at most one of them, the pairs inside a gate by increasing distance to where the track was seen
+  // (in one image every detection has the same pose error; their bounds widen the gates, but a blob merged
+  // from parts or cut by the border is not nearer for its wider bound); -1 where no free track holds one.
   std::vector<int> associate_view(const std::vector<Detection>& ds) const;
   // Fuse `d` into the track that holds it, or open a new track; returns the track id.
   int observe(const Detection& d);
@@ -82,8 +84,10 @@ class ObjectMemory {
  private:
   // The margin as gate_margin, and the distance normalized by the gate's width (the smaller, over the fused
   // position and the track's detections): what association ranks by.
+  // margin: the largest gate margin; score: the smallest distance normalized by its gate's width; dist: the
+  // smallest distance (m), over the fused position and the track's own detections.
   struct Fit {
-    double margin, score;
+    double margin, score, dist;
   };
   Fit fit(const Track& t, const Detection& d) const;
 
