@@ -12,6 +12,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "graspflow/stages/geometry/pinhole.hpp"
 #include "graspflow/stages/geometry/support_cut.hpp"
 #include "graspflow/stages/sim/camera_path.hpp"
 #include "graspflow/stages/sim/simulator.hpp"
@@ -194,8 +195,7 @@ TEST(SupportCut, ASupportGoesAndWhatStandsOnItStays) {
           if (f.object_ids.at<int32_t>(v, u) != int32_t(k) || !red.mask.at<uchar>(v, u) ||
               cut.mask.at<uchar>(v, u) || !std::isfinite(z))
             continue;
-          const Eigen::Vector3d p =
-              f.T_world_camera * Eigen::Vector3d((u - cam.cx) * z / cam.fx, (v - cam.cy) * z / cam.fy, z);
+          const Eigen::Vector3d p = f.T_world_camera * gf::geometry::pixel_to_camera(u, v, z, cam);
           highest = std::max(highest, p.z() - top);
         }
       worst_height = std::max(worst_height, highest);

@@ -58,6 +58,10 @@ SupportCut support_cut(const cv::Mat& mask, const Blobs& blobs, const cv::Mat& d
   out.mask = mask;  // shared until a blob passes the gate, then copied once
   bool copied = false;
   const double cos_n = std::cos(cfg.normal_angle_deg * kPi / 180);
+  // How near a support's plane its pixels lie at depth z (the Kinect's disparity step grows with z^2).
+  const auto threshold = [&](double z) {
+    return std::max(cfg.distance_threshold_m, cfg.distance_per_m2 * z * z);
+  };
   NormalConfig ncfg;
   ncfg.normal_step_m = cfg.normal_step_m;
   for (std::size_t b = 0; b < blobs.items.size(); ++b) {
@@ -108,7 +112,7 @@ SupportCut support_cut(const cv::Mat& mask, const Blobs& blobs, const cv::Mat& d
           sample.xyz.push_back(all[k].p);
         }
       PlaneConfig pc;
-      pc.distance_threshold_m = std::max(cfg.distance_threshold_m, cfg.distance_per_m2 * z_med * z_med);
+      pc.distance_threshold_m = threshold(z_med);
       pc.min_inliers = std::max(3, cfg.min_keep_px / (cfg.stride_px * cfg.stride_px));
       const Plane pl = fit_plane(sample, pc);
       if (!pl.valid) break;
@@ -119,9 +123,7 @@ SupportCut support_cut(const cv::Mat& mask, const Blobs& blobs, const cv::Mat& d
       std::vector<std::size_t> on, band_of_plane;
       for (std::size_t k = 0; k < all.size(); ++k) {
         if (cleared[k] || tried[k]) continue;
-        const double z = all[k].p.z();
-        const double thr = std::max(cfg.distance_threshold_m, cfg.distance_per_m2 * z * z);
-        if (std::abs(plane_distance(pl, all[k].p)) > thr) continue;
+        if (std::abs(plane_distance(pl, all[k].p)) > threshold(all[k].p.z())) continue;
         band_of_plane.push_back(k);
         // Both normals face the camera: a lying can's lower wall, seen from above the table, faces down.
         Eigen::Vector3f n;
@@ -130,12 +132,13 @@ SupportCut support_cut(const cv::Mat& mask, const Blobs& blobs, const cv::Mat& d
         near.ptr<uchar>(all[k].v - roi.y)[all[k].u - roi.x] = 255;
         on.push_back(k);
       }
+      if (on.empty()) break;
       // Pieces on the plane's pixels closed by a 5 x 5 dilation: a real sensor's noise leaves a support's
       // pixels speckled.
       cv::Mat labels, joined;
       cv::dilate(near, joined, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5)));
       const int n_pieces = cv::connectedComponents(joined, labels, 8, CV_32S);
-      std::vector<std::vector<std::size_t>> pieces(std::size_t(std::max(n_pieces, 1)));
+      std::vector<std::vector<std::size_t>> pieces(static_cast<std::size_t>(n_pieces));
       for (std::size_t k : on)
         pieces[std::size_t(labels.at<int>(all[k].v - roi.y, all[k].u - roi.x))].push_back(k);
       bool any = false;
@@ -158,7 +161,6 @@ SupportCut support_cut(const cv::Mat& mask, const Blobs& blobs, const cv::Mat& d
       }
       if (any)
         for (std::size_t k : band_of_plane) band[k] = 1;
-      if (!any && pieces.size() <= 1) break;
     }
     if (cut_here == 0) continue;
     // A pixel of the blob without depth goes with the nearest pixel with depth: cleared when that is a
