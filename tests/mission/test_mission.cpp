@@ -261,6 +261,19 @@ static Perception& perception_without_support_cut() {
   return *per;
 }
 
+// A room with one table of `color` (a box of `size` centred at `center`), scanned from 1.6 m over
+// [0.2, -1.0] - [2.4, 1.4] from the origin.
+static gf::sim::World table_room(const char* file, const Eigen::Vector3d& center, const Eigen::Vector3d& size,
+                                 const gf::sim::Color& color) {
+  gf::sim::World w = kinect_world(file);
+  w.shelves.push_back(shelf(center, size));
+  w.shelves.back().color = color;
+  w.drone.start = {0, 0, 0};
+  w.drone.scan_altitude_m = 1.6;
+  w.drone.scan_area = {0.2, -1.0, 2.4, 1.4};
+  return w;
+}
+
 // A table whose brown falls inside detect_red's window (RGB 129, 86, 66: hue 9.5 of 180, saturation 125,
 // inside [170, 10] x [120, 255]; world 12 of seed 20261224, where this was found, has such a table with a
 // red box on it) is a red region wider than any object. Before max_region_m, every scan window that saw
@@ -270,9 +283,7 @@ static Perception& perception_without_support_cut() {
 // flat faces out of the mask before (support_cut, ACanOnAReddishTableIsFound): max_region_m is tested here
 // without that cut, as it stands for a red surface that is not flat.
 TEST(MissionMemory, AReddishTableIsNotAnObject) {
-  gf::sim::World w = kinect_world("<reddish table>");
-  w.shelves.push_back(shelf({1.4, 0.4, 0.225}, {0.95, 1.15, 0.45}));
-  w.shelves.back().color = {129, 86, 66};
+  gf::sim::World w = table_room("<reddish table>", {1.4, 0.4, 0.225}, {0.95, 1.15, 0.45}, {129, 86, 66});
   gf::sim::Object box;
   box.id = "box";
   box.shape = gf::sim::Shape::Box;
@@ -281,9 +292,6 @@ TEST(MissionMemory, AReddishTableIsNotAnObject) {
   box.position = {1.3, 0.2, 0.45 + 0.085};
   w.objects.push_back(box);
   w.objects.push_back(cylinder("lying", {0.4, -0.7, 0.04}, false, 30));
-  w.drone.start = {0, 0, 0};
-  w.drone.scan_altitude_m = 1.6;
-  w.drone.scan_area = {0.2, -1.0, 2.4, 1.4};
   for (double max_region : {0.0, 0.45}) {
     MissionConfig cfg;
     cfg.seed = 3;
@@ -392,14 +400,10 @@ TEST(MissionMemory, ACanOnAReddishTableIsFound) {
     std::printf("%s: %s grasp, %.1f mm from its centre\n", what.c_str(), can->decision.c_str(), 1000 * err);
   };
   for (bool standing : {true, false}) {
-    gf::sim::World w = kinect_world("<can on a reddish table>");
-    w.shelves.push_back(shelf({1.4, 0.4, 0.225}, {0.95, 1.15, 0.45}));
-    w.shelves.back().color = {129, 86, 66};
+    gf::sim::World w =
+        table_room("<can on a reddish table>", {1.4, 0.4, 0.225}, {0.95, 1.15, 0.45}, {129, 86, 66});
     w.objects.push_back(standing ? cylinder("can", {1.4 - 0.475 + 0.08, 0.3, 0.45 + 0.1}, true)
                                  : cylinder("can", {1.4, 0.4, 0.45 + 0.04}, false, 30));
-    w.drone.start = {0, 0, 0};
-    w.drone.scan_altitude_m = 1.6;
-    w.drone.scan_area = {0.2, -1.0, 2.4, 1.4};
     const std::string what = std::string(standing ? "standing" : "lying") + " can on the built table";
     const MissionReport uncut = fly(w, perception_without_support_cut(), what + ", no cut");
     EXPECT_TRUE(find(uncut, "can") == nullptr || !find(uncut, "can")->grasped) << what;
@@ -408,10 +412,9 @@ TEST(MissionMemory, ACanOnAReddishTableIsFound) {
   std::mt19937 rng(19);
   std::uniform_real_distribution<double> U(0, 1);
   for (int k = 0; k < 6; ++k) {
-    gf::sim::World w = kinect_world("<can on a random reddish table>");
     const Eigen::Vector3d size{0.7 + 0.5 * U(rng), 0.7 + 0.5 * U(rng), 0.35 + 0.3 * U(rng)};
-    w.shelves.push_back(shelf({1.4, 0.2, size.z() / 2}, size));
-    w.shelves.back().color = gf::test::random_red_window_color(rng);  // inside detect_red's window
+    const gf::sim::Color color = gf::test::random_red_window_color(rng);  // inside detect_red's window
+    gf::sim::World w = table_room("<can on a random reddish table>", {1.4, 0.2, size.z() / 2}, size, color);
     const bool standing = k % 2 == 0;
     // Standing: 6-10 cm in from the edge facing the drone's start (-x); lying: anywhere on the top, 15 cm
     // clear of the edges.
@@ -421,10 +424,7 @@ TEST(MissionMemory, ACanOnAReddishTableIsFound) {
                                   : Eigen::Vector3d(1.4 + (U(rng) - 0.5) * (size.x() - 0.3),
                                                     0.2 + (U(rng) - 0.5) * (size.y() - 0.3), size.z() + 0.04);
     w.objects.push_back(cylinder("can", p, standing, 360 * U(rng)));
-    w.drone.start = {0, 0, 0};
-    w.drone.scan_altitude_m = 1.6;
-    w.drone.scan_area = {0.2, -1.0, 2.4, 1.4};
-    const auto& c = w.shelves.back().color;
+    const auto& c = color;
     const std::string what = "table " + std::to_string(k) + " (RGB " + std::to_string(c[0]) + " " +
                              std::to_string(c[1]) + " " + std::to_string(c[2]) + ")";
     expect_grasped(fly(w, *env().per, what), standing, what);
