@@ -17,6 +17,7 @@ void register_outline_fit(Registry& r);
 void register_depth_grow(Registry& r);
 void register_silhouette_check(Registry& r);
 void register_support_cut(Registry& r);
+void register_concave_cut(Registry& r);
 }  // namespace gf
 
 static void register_geometry(gf::Registry* r) {
@@ -33,6 +34,7 @@ static void register_geometry(gf::Registry* r) {
   gf::register_depth_grow(*r);
   gf::register_silhouette_check(*r);
   gf::register_support_cut(*r);
+  gf::register_concave_cut(*r);
 }
 
 GF_PLUGIN("geometry", "0.1.0", register_geometry)

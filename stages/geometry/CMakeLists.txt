@@ -13,6 +13,7 @@ add_library(graspflow_stages_geometry STATIC
   src/outline_fit.cpp
   src/depth_grow.cpp
   src/silhouette_check.cpp
-  src/support_cut.cpp)
+  src/support_cut.cpp
+  src/concave_cut.cpp)
 target_include_directories(graspflow_stages_geometry PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(graspflow_stages_geometry PUBLIC graspflow_stage_types opencv_core opencv_imgproc Eigen3::Eigen)

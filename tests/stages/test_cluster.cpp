@@ -174,7 +174,7 @@ TEST(Cluster, GeometryPluginContracts) {
   const std::vector<std::string> expected = {
       "back_project",  "centroid",         "masked_cloud", "cylinder_ransac", "plane_ransac",
       "plane_contour", "cluster",          "depth_cut",    "tangent_faces",   "outline_fit",
-      "depth_grow",    "silhouette_check", "support_cut"};
+      "depth_grow",    "silhouette_check", "support_cut",  "concave_cut"};
   for (const auto& name : expected) {
     const StageEntry* e = reg.find(name);
     ASSERT_NE(e, nullptr) << name;
