@@ -88,9 +88,12 @@ void score(const gf::PacketList& cyl, const std::vector<Truth>& truth, Tally& ta
       }
     }
     if (std::getenv("GF_FIT_LOG"))
-      std::printf("  %s: fit %s r %.4f L %.4f inl %d cand %d ratio %.2f arc %.0f rms %.4f band %.4f z %.3f\n",
-                  what.c_str(), matched ? "TRUE" : "FALSE", c.radius_m, c.length_m, c.inliers, c.candidates,
-                  c.inlier_ratio, c.arc_deg, c.rms_m, c.sphere_band_m, (c.center - g_cam_pos).norm());
+      std::printf(
+          "  %s: fit %s r %.4f L %.4f inl %d cand %d ratio %.2f arc %.0f rms %.4f band %.4f z %.3f at %.3f "
+          "%.3f %.3f\n",
+          what.c_str(), matched ? "TRUE" : "FALSE", c.radius_m, c.length_m, c.inliers, c.candidates,
+          c.inlier_ratio, c.arc_deg, c.rms_m, c.sphere_band_m, (c.center - g_cam_pos).norm(), c.center.x(),
+          c.center.y(), c.center.z());
     if (!matched) {
       ++tally.false_pos;
       std::printf("  %s: false cylinder r %.4f at (%.3f %.3f %.3f)\n", what.c_str(), c.radius_m, c.center.x(),
