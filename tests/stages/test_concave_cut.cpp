@@ -19,20 +19,11 @@
 #include "graspflow/stages/geometry/depth_cut.hpp"
 #include "graspflow/stages/sim/camera_path.hpp"
 #include "graspflow/stages/sim/simulator.hpp"
+#include "tabletop_view.hpp"
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kMinArea = 150;  // find_cylinders.json's min_area_px: a smaller piece is no candidate
-
-// A view of the point `target` from 0.9-1.5 m, 30-89 deg above the horizon.
-Eigen::Isometry3d random_view(std::mt19937& rng, const Eigen::Vector3d& target) {
-  std::uniform_real_distribution<double> az(0, 2 * kPi), el(30, 89), dist(0.9, 1.5);
-  const double a = az(rng), e = el(rng) * kPi / 180, d = dist(rng);
-  const Eigen::Vector3d eye =
-      target + d * Eigen::Vector3d(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
-  return gf::sim::look_at(eye, target, Eigen::Vector3d(-std::cos(a), -std::sin(a), 0.0));
-}
 
 gf::sim::Object red(const std::string& id, gf::sim::Shape shape, std::mt19937& rng) {
   std::uniform_real_distribution<double> U(0, 1);
@@ -98,7 +89,7 @@ TEST(ConcaveCut, AnObjectAloneIsNeverSplit) {
     o.position = {0, 0, rest_height(o)};
     w.objects.push_back(o);
     gf::sim::Simulator sim(w, 300 + unsigned(i));
-    const gf::sim::Frame f = sim.render(random_view(rng, {0, 0, 0.05}), 1'000'000'000);
+    const gf::sim::Frame f = sim.render(gf::test::random_tabletop_view(rng, {0, 0, 0.05}), 1'000'000'000);
     const cv::Mat mask = red_mask(f);
     const gf::geometry::ConcaveCut cut = gf::geometry::concave_cut(mask, f.depth, sim.camera());
     cv::Mat labels;
@@ -147,7 +138,8 @@ TEST(ConcaveCut, TwoObjectsTouchingArePartedWhereTheyMeet) {
     can.position = {reach + can.radius + 0.001, 0, rest_height(can)};
     w.objects = {other, can};
     gf::sim::Simulator sim(w, 400 + unsigned(i));
-    const gf::sim::Frame f = sim.render(random_view(rng, {can.position.x() / 2, 0, 0.05}), 1'000'000'000);
+    const gf::sim::Frame f =
+        sim.render(gf::test::random_tabletop_view(rng, {can.position.x() / 2, 0, 0.05}), 1'000'000'000);
     const cv::Mat mask = red_mask(f);
     cv::Mat labels;
     int n = cv::connectedComponents(mask, labels, 8, CV_32S);

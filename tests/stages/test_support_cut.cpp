@@ -19,10 +19,10 @@
 #include "graspflow/stages/vision/blob_detect.hpp"
 #include "graspflow/stages/vision/hsv_threshold.hpp"
 #include "red_window.hpp"
+#include "tabletop_view.hpp"
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // detect_red.json's front end: the red window, its blobs merged within 15 px.
 struct Red {
@@ -40,15 +40,6 @@ Red red_of(const cv::Mat& rgb) {
   bc.max_blobs = 64;
   r.blobs = gf::vision::blob_detect(r.mask, bc);
   return r;
-}
-
-// A view of the point `target` from 0.9-1.5 m, 30-89 deg above the horizon.
-Eigen::Isometry3d random_view(std::mt19937& rng, const Eigen::Vector3d& target) {
-  std::uniform_real_distribution<double> az(0, 2 * kPi), el(30, 89), dist(0.9, 1.5);
-  const double a = az(rng), e = el(rng) * kPi / 180, d = dist(rng);
-  const Eigen::Vector3d eye =
-      target + d * Eigen::Vector3d(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
-  return gf::sim::look_at(eye, target, Eigen::Vector3d(-std::cos(a), -std::sin(a), 0.0));
 }
 
 gf::sim::Object red_object(const std::string& id, gf::sim::Shape shape, std::mt19937& rng) {
@@ -119,7 +110,7 @@ TEST(SupportCut, RedObjectsAloneAreUntouched) {
       place(o, w.objects, 0.3, 0, rng);
     }
     gf::sim::Simulator sim(w, 100 + unsigned(i));
-    const gf::sim::Frame f = sim.render(random_view(rng, {0, 0, 0.05}), 1'000'000'000);
+    const gf::sim::Frame f = sim.render(gf::test::random_tabletop_view(rng, {0, 0, 0.05}), 1'000'000'000);
     const Red red = red_of(f.rgb);
     if (red.blobs.items.empty()) continue;
     const gf::geometry::SupportCut cut =
@@ -168,7 +159,8 @@ TEST(SupportCut, ASupportGoesAndWhatStandsOnItStays) {
       place(box, w.objects, half, top, rng);
     }
     gf::sim::Simulator sim(w, 200 + unsigned(i));
-    const gf::sim::Frame f = sim.render(random_view(rng, {0, 0, top + 0.05}), 1'000'000'000);
+    const gf::sim::Frame f =
+        sim.render(gf::test::random_tabletop_view(rng, {0, 0, top + 0.05}), 1'000'000'000);
     const Red red = red_of(f.rgb);
     const gf::geometry::SupportCut cut =
         gf::geometry::support_cut(red.mask, red.blobs, f.depth, sim.camera());
