@@ -23,7 +23,6 @@
 
 namespace {
 
-
 // detect_red.json's front end: the red window, its blobs merged within 15 px.
 struct Red {
   cv::Mat mask;
