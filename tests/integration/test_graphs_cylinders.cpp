@@ -1183,5 +1183,5 @@ TEST(FindCylinders, CansOnRedSurfaces) {
   const Tally before = over_seeds({91, 92, 93}, "cans on red surfaces, no support cut", uncut);
   const Tally t = over_seeds({91, 92, 93}, "cans on red surfaces", cut);
   EXPECT_EQ(before.required, t.required);  // the same scenes
-  expect_figures(t, 110, 116, 4);
+  expect_figures(t, 110, 116, 2);  // 4 false before outline_fit read the mask before support_cut (session 20)
 }
