@@ -51,6 +51,9 @@ class CylinderRansacNode final : public Stage {
         "profile_ratio", 1.15, 0, 100, "",
         "a wall whose radius changes along the axis explaining >= this x the cylinder's points (lids "
         "included): refused as curved along its axis, fruit (0 = no test)");
+    c.param_double("run_on_ratio", 0, 0, 100, "",
+                   "the region running on past both ends of the wall with >= this x the wall's points per "
+                   "40 mm: refused as part of a larger object, a handle (0 = no test)");
     c.param_int("max_faces", 0, 0, 8, "",
                 "after a flat-face, inlier-share or radius refusal, take out up to this many flat faces "
                 "(planes whose "
@@ -81,6 +84,7 @@ class CylinderRansacNode final : public Stage {
     cfg_.min_normal_turn = p.get_double("min_normal_turn");
     cfg_.max_taper_m = p.get_double("max_taper_m");
     cfg_.profile_ratio = p.get_double("profile_ratio");
+    cfg_.run_on_ratio = p.get_double("run_on_ratio");
     cfg_.max_faces = int(p.get_int("max_faces"));
     cfg_.face_normal_angle_deg = p.get_double("face_normal_angle_deg");
     max_cylinders_ = int(p.get_int("max_cylinders"));

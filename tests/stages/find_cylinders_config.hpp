@@ -19,6 +19,7 @@ inline geometry::CylinderConfig find_cylinders_fit() {  // its `fit` (free axis,
   c.min_inlier_ratio = 0.5;
   c.min_points = 40;
   c.max_faces = 3;
+  c.run_on_ratio = 0.05;
   return c;
 }
 

@@ -94,6 +94,78 @@ TEST(CylinderShapes, RandomPoseCylindersAreFound) {
   EXPECT_LE(l_max, 0.01);
 }
 
+// A drill's handle: a red cylinder of 15-22 mm radius, 7-11 cm long, between two red blocks of 5-9 cm that
+// its ends run into (the battery and the housing), one region, seen from 0.6-1.0 m from random directions
+// at least 35 deg off its axis. Where the region runs on past both ends of the wall, it is refused as part of
+// a larger object (run_on_ratio, graphs/find_cylinders.json's 0.05). With one block only (a can standing
+// on a red box, or lying end-on against one) the same handle is never refused for it.
+TEST(CylinderShapes, AHandleIsRefusedWhereTheRegionRunsOnPastBothEnds) {
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> rad(0.015, 0.022), len(0.07, 0.11), half(0.025, 0.045),
+      dist(0.6, 1.0);
+  const Camera cam;
+  CylinderConfig without = graph_config();
+  without.run_on_ratio = 0;
+  int both = 0, both_refused = 0, both_accepted_without = 0, one = 0, one_run_on = 0;
+  for (int i = 0; i < 40; ++i) {
+    const bool two = i % 2 == 0;
+    synth::Scene s;
+    s.floor = false;
+    const Eigen::Vector3d axis = random_unit(rng);
+    const synth::Cyl handle{{0, 0, 0.3}, axis, rad(rng), len(rng)};
+    s.cylinders.push_back(handle);
+    for (int e = 0; e < (two ? 2 : 1); ++e) {
+      const Eigen::Vector3d h(half(rng), half(rng), half(rng));
+      synth::Box b;
+      // The block's centre on the axis past the end, the handle's end 5 mm inside it.
+      const double side = e == 0 ? 1 : -1;
+      b.center = handle.center + side * (handle.length / 2 + h.z() - 0.005) * axis;
+      b.half = h;
+      b.tilt = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), axis).toRotationMatrix();
+      s.boxes.push_back(b);
+    }
+    Eigen::Isometry3d T;
+    do {
+      T = random_view(rng, handle.center, dist(rng));
+    } while (synth::axis_angle_deg(T.linear().col(2), axis) < 35);
+    synth::Render r = synth::render(s, cam, T);
+    synth::add_noise(r.depth, -1, 500 + unsigned(i));
+    const cv::Mat region = r.mask(10) | r.mask(100) | r.mask(101);
+    if (cv::countNonZero(r.mask(10)) < 300) continue;  // the handle hidden behind a block
+    const Points cloud = masked_cloud(r.depth, cam, region, T, graph_cloud());
+    const Cylinder c = fit_cylinder(cloud, graph_config());
+    const bool run_on = c.reason.find("runs on past both ends") != std::string::npos;
+    if (two) {
+      ++both;
+      both_refused += !c.valid;
+      both_accepted_without += fit_cylinder(cloud, without).valid;
+      if (c.valid)
+        std::printf(
+            "  handle %d (r %.1f mm, %.0f mm long) between two blocks accepted (r %.1f mm, %.0f mm)\n", i,
+            handle.radius * 1e3, handle.length * 1e3, c.radius_m * 1e3, c.length_m * 1e3);
+    } else {
+      ++one;
+      one_run_on += run_on;
+    }
+  }
+  std::printf(
+      "a handle between two blocks: %d of %d refused (%d accepted without the run-on test); with one block: "
+      "%d "
+      "of %d refused as running on\n",
+      both_refused, both, both_accepted_without, one_run_on, one);
+  // Measured: 15 of 19 refused, 14 without the test (the other tests refuse most such regions: the blocks'
+  // faces outnumber the handle). Of the 5 the other tests let through, the run-on test refuses 1: the other
+  // 4 are seen where a block hides the handle's end, so the wall the fit holds ends short of the block and
+  // fewer points than 5 % of the wall's lie 12-40 mm past it. On real frames it refuses 3 of the 5 fits of
+  // the YCB power drill's handle (README, find_cylinders).
+  EXPECT_GE(both, 15);
+  EXPECT_GE(both_refused, 15);
+  EXPECT_GE(both - both_accepted_without, 14);
+  EXPECT_GT(both_refused, both - both_accepted_without);  // the run-on test refuses what the others let by
+  EXPECT_GE(one, 15);
+  EXPECT_EQ(one_run_on, 0);
+}
+
 // Boxes with half extents 20-70 mm at any orientation: never a cylinder, and refused for their flat faces
 // (or as no cylinder at all), never merely for a radius outside the window.
 TEST(CylinderShapes, RandomPoseBoxesAreNotCylinders) {

@@ -726,6 +726,24 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
     taper = radius_change_along_axis(t_out, res_out, tmin, tmax, cfg.end_trim_m);
     return taper > cfg.max_taper_m;
   };
+  // Past either end of the wall (from 2 x distance_threshold_m, beyond a lid, to 40 mm), the region's points
+  // within 30 mm of the wall's radius, against the wall's inliers per 40 mm of axis: a can ends in its lids,
+  // or where something hides it; a handle or a barrel runs on into the rest of its object at both ends.
+  int run_on[2] = {0, 0};
+  double run_on_x[2] = {0, 0};
+  auto runs_on = [&] {
+    const double from = 2 * cfg.distance_threshold_m, to = 0.04, reach = best.r + 0.03;
+    for (std::size_t k = 0; k < P.size(); ++k) {
+      const Eigen::Vector3d q = P[k] - best.c;
+      const double t = q.dot(a);
+      if ((q - t * a).squaredNorm() > reach * reach) continue;
+      if (t > tmax + from && t < tmax + to) ++run_on[1];
+      if (t < tmin - from && t > tmin - to) ++run_on[0];
+    }
+    const double per = double(inliers.size()) * to / std::max(0.01, tmax - tmin);
+    for (int e = 0; e < 2; ++e) run_on_x[e] = double(run_on[e]) / per;
+    return std::min(run_on[0], run_on[1]) >= 5 && std::min(run_on_x[0], run_on_x[1]) >= cfg.run_on_ratio;
+  };
   if (arc_deg < cfg.min_arc_deg) {
     out.reason = "inlier normals cover " + std::to_string(int(arc_deg)) +
                  " deg around the axis < min_arc_deg " + std::to_string(int(cfg.min_arc_deg)) +
@@ -762,6 +780,15 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
                   "the radius changes by %.1f mm along the axis > max_taper_m %.1f mm (a can's wall is "
                   "straight): a bowl or a ball, not a cylinder",
                   1e3 * taper, 1e3 * cfg.max_taper_m);
+    out.reason = buf;
+  } else if (cfg.run_on_ratio > 0 && runs_on()) {
+    char buf[240];
+    std::snprintf(
+        buf, sizeof buf,
+        "the surface runs on past both ends of the wall (%d and %d points within 30 mm of it, %.2f and "
+        "%.2f x the wall's per 40 mm >= run_on_ratio %.2f): a part of a larger object (a handle, a "
+        "barrel), not a can",
+        run_on[0], run_on[1], run_on_x[0], run_on_x[1], cfg.run_on_ratio);
     out.reason = buf;
   } else if (share < cfg.min_inlier_ratio) {
     out.reason = "inlier share " + std::to_string(share) + " < min_inlier_ratio " +

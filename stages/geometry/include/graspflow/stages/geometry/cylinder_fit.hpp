@@ -61,6 +61,11 @@
 //     clutter) and 1.4 mm on the real ones in tests/data; the real YCB bowl's wall 4.5 mm. A cup's
 //     straight sloping wall is not caught: a cylinder tilted by about its slope fits its visible half.
 //     0 turns the test off;
+//   - part of a larger object (run_on_ratio > 0): past both ends of the wall (2 x distance_threshold_m to
+//     40 mm beyond them) the region holds at least 5 points within 30 mm of the wall's radius, and at least
+//     run_on_ratio x the wall's inliers per 40 mm of axis: a drill's handle between its battery and its
+//     housing. A can ends in its lids or where something hides it, and what it stands on or touches end-on
+//     is at one end only: no simulated can of MixedRedTabletops (1,664 fits) has points past both ends;
 //   - inlier share below min_inlier_ratio; radius outside radius_range_m.
 // Each refusal is valid = false with the reason. Deterministic for a given seed.
 //
@@ -109,6 +114,7 @@ struct CylinderConfig {
   double min_normal_turn = 0.5;  // normals turning slower than this x their positions: flat faces
   double max_taper_m = 0.003;    // the radius changing more than this along the axis: a bowl
   double profile_ratio = 1.15;   // a curved profile explaining >= this x the cylinder's points: fruit
+  double run_on_ratio = 0;       // > 0: the region running on past both ends of the wall: part of an object
   int max_faces = 0;             // > 0: after a flat-face, share or radius refusal, take out this many faces
   double face_normal_angle_deg = 15;  // ... planes whose inliers' normals lie within this of the plane's
 };
