@@ -19,39 +19,12 @@
 #include "graspflow/stages/geometry/depth_cut.hpp"
 #include "graspflow/stages/sim/camera_path.hpp"
 #include "graspflow/stages/sim/simulator.hpp"
+#include "red_objects.hpp"
 #include "tabletop_view.hpp"
 
 namespace {
 
 constexpr int kMinArea = 150;  // find_cylinders.json's min_area_px: a smaller piece is no candidate
-
-gf::sim::Object red(const std::string& id, gf::sim::Shape shape, std::mt19937& rng) {
-  std::uniform_real_distribution<double> U(0, 1);
-  gf::sim::Object o;
-  o.id = id;
-  o.shape = shape;
-  o.color = {int(170 + 50 * U(rng)), int(15 + 20 * U(rng)), int(15 + 20 * U(rng))};
-  o.yaw_deg = 360 * U(rng);
-  o.radius = 0.02 + 0.025 * U(rng);
-  o.length = shape == gf::sim::Shape::Ellipsoid ? o.radius * (1.4 + 2.2 * U(rng)) : 0.08 + 0.1 * U(rng);
-  o.standing = U(rng) < 0.5;
-  o.size = {0.04 + 0.1 * U(rng), 0.04 + 0.1 * U(rng), 0.04 + 0.1 * U(rng)};
-  return o;
-}
-
-// Height of the centre of `o` resting on the floor.
-double rest_height(const gf::sim::Object& o) {
-  switch (o.shape) {
-    case gf::sim::Shape::Box:
-      return o.size.z() / 2;
-    case gf::sim::Shape::Cylinder:
-      return o.standing ? o.length / 2 : o.radius;
-    case gf::sim::Shape::Ellipsoid:
-      return o.standing ? o.length / 2 : o.radius;
-    default:
-      return o.radius;
-  }
-}
 
 // The red mask (every object is red, the floor grey: the object ids are the colour mask's truth) after
 // depth_cut, as find_cylinders.json hands it on.
@@ -85,8 +58,8 @@ TEST(ConcaveCut, AnObjectAloneIsNeverSplit) {
   for (int i = 0; i < 60; ++i) {
     gf::sim::World w;
     w.camera.depth_jitter_ms = 0;
-    gf::sim::Object o = red("o", shapes[i % 4], rng);
-    o.position = {0, 0, rest_height(o)};
+    gf::sim::Object o = gf::test::random_red_object("o", shapes[i % 4], rng, 0.08, 0.18);
+    o.position = {0, 0, gf::test::rest_height(o)};
     w.objects.push_back(o);
     gf::sim::Simulator sim(w, 300 + unsigned(i));
     const gf::sim::Frame f = sim.render(gf::test::random_tabletop_view(rng, {0, 0, 0.05}), 1'000'000'000);
@@ -121,21 +94,21 @@ TEST(ConcaveCut, TwoObjectsTouchingArePartedWhereTheyMeet) {
     gf::sim::World w;
     w.camera.depth_jitter_ms = 0;
     gf::sim::Object other;
-    gf::sim::Object can = red("can", gf::sim::Shape::Cylinder, rng);
+    gf::sim::Object can = gf::test::random_red_object("can", gf::sim::Shape::Cylinder, rng, 0.08, 0.18);
     double reach = 0;  // half the other object's width along x
     if (i % 3 == 2) {
-      other = red("can2", gf::sim::Shape::Cylinder, rng);
+      other = gf::test::random_red_object("can2", gf::sim::Shape::Cylinder, rng, 0.08, 0.18);
       other.standing = can.standing;
       other.yaw_deg = 90;
       reach = other.radius;
     } else {
-      other = red("box", gf::sim::Shape::Box, rng);
+      other = gf::test::random_red_object("box", gf::sim::Shape::Box, rng, 0.08, 0.18);
       other.yaw_deg = 0;
       reach = other.size.x() / 2;
     }
-    other.position = {0, 0, rest_height(other)};
+    other.position = {0, 0, gf::test::rest_height(other)};
     can.yaw_deg = 90;  // lying: along the other's face
-    can.position = {reach + can.radius + 0.001, 0, rest_height(can)};
+    can.position = {reach + can.radius + 0.001, 0, gf::test::rest_height(can)};
     w.objects = {other, can};
     gf::sim::Simulator sim(w, 400 + unsigned(i));
     const gf::sim::Frame f =

@@ -18,6 +18,7 @@
 #include "graspflow/stages/sim/simulator.hpp"
 #include "graspflow/stages/vision/blob_detect.hpp"
 #include "graspflow/stages/vision/hsv_threshold.hpp"
+#include "red_objects.hpp"
 #include "red_window.hpp"
 #include "tabletop_view.hpp"
 
@@ -39,24 +40,6 @@ Red red_of(const cv::Mat& rgb) {
   bc.max_blobs = 64;
   r.blobs = gf::vision::blob_detect(r.mask, bc);
   return r;
-}
-
-gf::sim::Object red_object(const std::string& id, gf::sim::Shape shape, std::mt19937& rng) {
-  std::uniform_real_distribution<double> U(0, 1);
-  gf::sim::Object o;
-  o.id = id;
-  o.shape = shape;
-  o.color = {int(170 + 50 * U(rng)), int(15 + 20 * U(rng)), int(15 + 20 * U(rng))};
-  o.yaw_deg = 360 * U(rng);
-  o.radius = 0.02 + 0.025 * U(rng);
-  o.length = 0.08 + 0.08 * U(rng);
-  o.standing = U(rng) < 0.5;
-  o.size = {0.04 + 0.1 * U(rng), 0.04 + 0.1 * U(rng), 0.04 + 0.1 * U(rng)};
-  const double h = shape == gf::sim::Shape::Box        ? o.size.z() / 2
-                   : shape == gf::sim::Shape::Cylinder ? (o.standing ? o.length / 2 : o.radius)
-                                                       : o.radius;
-  o.position.z() = h;
-  return o;
 }
 
 // The footprint radius of an object (a circle around it on the floor).
@@ -105,7 +88,7 @@ TEST(SupportCut, RedObjectsAloneAreUntouched) {
       const auto shape = s < 0.5   ? gf::sim::Shape::Cylinder
                          : s < 0.8 ? gf::sim::Shape::Box
                                    : gf::sim::Shape::Sphere;
-      gf::sim::Object o = red_object(std::string("o").append(std::to_string(k)), shape, rng);
+      gf::sim::Object o = gf::test::random_red_object(std::string("o").append(std::to_string(k)), shape, rng);
       place(o, w.objects, 0.3, 0, rng);
     }
     gf::sim::Simulator sim(w, 100 + unsigned(i));
@@ -149,12 +132,12 @@ TEST(SupportCut, ASupportGoesAndWhatStandsOnItStays) {
     }
     const int cans = 1 + (U(rng) < 0.5);
     for (int k = 0; k < cans; ++k) {
-      gf::sim::Object can =
-          red_object(std::string("can").append(std::to_string(k)), gf::sim::Shape::Cylinder, rng);
+      gf::sim::Object can = gf::test::random_red_object(std::string("can").append(std::to_string(k)),
+                                                        gf::sim::Shape::Cylinder, rng);
       place(can, w.objects, half, top, rng);
     }
     if (U(rng) < 0.5) {
-      gf::sim::Object box = red_object("box", gf::sim::Shape::Box, rng);
+      gf::sim::Object box = gf::test::random_red_object("box", gf::sim::Shape::Box, rng);
       place(box, w.objects, half, top, rng);
     }
     gf::sim::Simulator sim(w, 200 + unsigned(i));
