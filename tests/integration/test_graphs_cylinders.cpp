@@ -65,13 +65,12 @@ std::vector<Truth> truths(const gf::sim::World& w, const gf::sim::Frame& f,
   return t;
 }
 
-// Where the camera of the frame being scored was (run_scene sets it): GF_FIT_LOG prints each fit's range.
-static Eigen::Vector3d g_cam_pos = Eigen::Vector3d::Zero();
 // Scores one frame's accepted cylinders against the truths (all in one frame). GF_FIT_LOG=1 prints every
 // accepted fit (TRUE when it matches a truth) with its radius, length, inliers, share, arc, residual and
-// range, for surveys of what tells the false ones apart.
-void score(const gf::PacketList& cyl, const std::vector<Truth>& truth, Tally& tally,
-           const std::string& what) {
+// range from `camera` (where the camera was, in the cylinders' frame), for surveys of what tells the false
+// ones apart.
+void score(const gf::PacketList& cyl, const std::vector<Truth>& truth, Tally& tally, const std::string& what,
+           const Eigen::Vector3d& camera = Eigen::Vector3d::Zero()) {
   std::vector<bool> hit(truth.size(), false);
   for (std::size_t k = 0; k < cyl.size(); ++k) {
     const auto& c = cyl.get<gf::Cylinder>(k);
@@ -92,7 +91,7 @@ void score(const gf::PacketList& cyl, const std::vector<Truth>& truth, Tally& ta
           "  %s: fit %s r %.4f L %.4f inl %d cand %d ratio %.2f arc %.0f rms %.4f band %.4f z %.3f at %.3f "
           "%.3f %.3f\n",
           what.c_str(), matched ? "TRUE" : "FALSE", c.radius_m, c.length_m, c.inliers, c.candidates,
-          c.inlier_ratio, c.arc_deg, c.rms_m, c.sphere_band_m, (c.center - g_cam_pos).norm(), c.center.x(),
+          c.inlier_ratio, c.arc_deg, c.rms_m, c.sphere_band_m, (c.center - camera).norm(), c.center.x(),
           c.center.y(), c.center.z());
     if (!matched) {
       ++tally.false_pos;
@@ -571,9 +570,8 @@ static gf::Frame run_scene(gf::Graph& g, const gf::sim::World& w, unsigned sim_s
   view.pretranslate(Eigen::Vector3d(0, 0, lift_m));  // the scene on a table of that height
   const gf::sim::Frame f = sim.render(view, 1'000'000'000);
   gf::Frame out = g.run(gf::testing::graph_inputs(f, sim.camera()), f.rgb_ts_ns);
-  g_cam_pos = f.T_world_camera.translation();
   score(out.output("cylinders").get<gf::PacketList>(), truths(w, f, Eigen::Isometry3d::Identity(), nullptr),
-        t, name);
+        t, name, f.T_world_camera.translation());
   if (!print && !overlay) return out;
   if (const char* d = std::getenv("GF_DUMP_DIR")) {
     gf::io::TumWriter tw(std::string(d) + "/" + name, sim.camera());

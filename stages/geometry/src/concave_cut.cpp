@@ -25,12 +25,12 @@ ConcaveCut concave_cut(const cv::Mat& mask, const cv::Mat& depth, const Camera& 
   // Point and normal of each mask pixel on the grid, computed once (`valid` says which hold one): only the
   // mask's pixels are visited, a few percent of the box.
   const int gw = (box.width + s - 1) / s, gh = (box.height + s - 1) / s;
-  cv::Mat valid = cv::Mat::zeros(gh, gw, CV_8UC1);
-  cv::Mat pts(gh, gw, CV_32FC3), nrm(gh, gw, CV_32FC3);
+  std::vector<uchar> valid(std::size_t(gw) * std::size_t(gh), 0);
+  std::vector<Eigen::Vector3f> pts(valid.size()), nrm(valid.size());
+  const auto at = [gw](int gx, int gy) { return std::size_t(gy) * std::size_t(gw) + std::size_t(gx); };
   std::vector<cv::Point> cells;
   NormalConfig ncfg;
   ncfg.normal_step_m = cfg.normal_step_m;
-  const float ifx = float(1 / cam.fx), ify = float(1 / cam.fy);
   for (const cv::Point& p : on) {
     const int u = p.x, v = p.y;
     if ((u - box.x) % s || (v - box.y) % s) continue;
@@ -39,10 +39,9 @@ ConcaveCut concave_cut(const cv::Mat& mask, const cv::Mat& depth, const Camera& 
     Eigen::Vector3f n;
     if (!depth_normal(depth, cam, u, v, ncfg, n)) continue;
     const int gx = (u - box.x) / s, gy = (v - box.y) / s;
-    pts.at<cv::Vec3f>(gy, gx) = {(float(u) - float(cam.cx)) * ifx * z, (float(v) - float(cam.cy)) * ify * z,
-                                 z};
-    nrm.at<cv::Vec3f>(gy, gx) = {n.x(), n.y(), n.z()};
-    valid.at<uchar>(gy, gx) = 1;
+    pts[at(gx, gy)] = pixel_to_camera(u, v, z, cam).cast<float>();
+    nrm[at(gx, gy)] = n;
+    valid[at(gx, gy)] = 1;
     cells.emplace_back(gx, gy);
   }
   const float limit = float(-2 * std::sin(cfg.crease_deg * 3.14159265358979323846 / 360));
@@ -50,23 +49,20 @@ ConcaveCut concave_cut(const cv::Mat& mask, const cv::Mat& depth, const Camera& 
   cv::Mat cut;
   for (const cv::Point& g : cells) {
     const int gx = g.x, gy = g.y;
-    const cv::Vec3f pc = pts.at<cv::Vec3f>(gy, gx);
     // gap_m on the surface, in grid cells at this depth (about gap / sqrt 2 along a diagonal).
-    const double k_px = cfg.gap_m * cam.fx / pc[2];
+    const double k_px = cfg.gap_m * cam.fx / pts[at(gx, gy)].z();
     bool crease = false;
     for (const auto& d : dirs) {
       const int k = std::max(1, int(std::lround(k_px / (s * (d[0] && d[1] ? 1.4142 : 1.0)))));
       const int x1 = gx - k * d[0], y1 = gy - k * d[1], x2 = gx + k * d[0], y2 = gy + k * d[1];
       if (x1 < 0 || x2 < 0 || y1 < 0 || y2 < 0 || x1 >= gw || x2 >= gw || y1 >= gh || y2 >= gh) continue;
-      if (!valid.at<uchar>(y1, x1) || !valid.at<uchar>(y2, x2)) continue;
-      const cv::Vec3f a = pts.at<cv::Vec3f>(y1, x1), b = pts.at<cv::Vec3f>(y2, x2);
-      const Eigen::Vector3f dP(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+      const std::size_t i1 = at(x1, y1), i2 = at(x2, y2);
+      if (!valid[i1] || !valid[i2]) continue;
+      const Eigen::Vector3f dP = pts[i1] - pts[i2];
       const float len = dP.norm();
       // Farther apart than a surface at gap_m either side can be: another surface behind.
       if (len > 3 * cfg.gap_m || len <= 0) continue;
-      const cv::Vec3f na = nrm.at<cv::Vec3f>(y1, x1), nb = nrm.at<cv::Vec3f>(y2, x2);
-      const Eigen::Vector3f dn(na[0] - nb[0], na[1] - nb[1], na[2] - nb[2]);
-      if (dn.dot(dP) < limit * len) {
+      if ((nrm[i1] - nrm[i2]).dot(dP) < limit * len) {
         crease = true;
         break;
       }
