@@ -42,6 +42,9 @@ class CylinderRansacNode final : public Stage {
                    "refinement skips inliers this close to an end (rims, lids)");
     c.param_double("min_normal_turn", 0.5, 0, 1, "",
                    "normals turning slower than this x their points around the axis: flat faces (a box)");
+    c.param_double("max_faces_ratio", 0, 0, 100, "",
+                   "two flat faces meeting at an edge explaining the inlier normals with <= this x the "
+                   "cylinder's squared error: refused as a box's edge (0 = no test)");
     c.param_double(
         "max_taper_m", 0.003, 0, 1, "m",
         "the radius changing more than this along the axis: a bowl or a ball, not a cylinder (0 = no test)");
@@ -82,6 +85,7 @@ class CylinderRansacNode final : public Stage {
     cfg_.end_trim_m = p.get_double("end_trim_m");
     cfg_.sphere_ratio = p.get_double("sphere_ratio");
     cfg_.min_normal_turn = p.get_double("min_normal_turn");
+    cfg_.max_faces_ratio = p.get_double("max_faces_ratio");
     cfg_.max_taper_m = p.get_double("max_taper_m");
     cfg_.profile_ratio = p.get_double("profile_ratio");
     cfg_.run_on_ratio = p.get_double("run_on_ratio");

@@ -693,7 +693,8 @@ TEST(FindCylinders, ASmallCanAmongThirtyRedBoxesIsACandidate) {
   EXPECT_GE(scenes_over_16, 5);  // the test reaches past the old cap
   EXPECT_EQ(dropped, 0);
   EXPECT_EQ(t.found, t.required);
-  EXPECT_LE(t.false_pos, 9);  // 8 before concave_cut parted boxes touching boxes (session 20)
+  // 8 before concave_cut parted boxes touching boxes, 9 after it; 1 since the two-faces test (session 21).
+  EXPECT_LE(t.false_pos, 1);
 }
 
 // A red spheroid of 25-45 mm radius, its position left to the caller: drawn out and lying on its side (a
@@ -1097,7 +1098,8 @@ static Tally mixed_tabletops(unsigned seed, bool print) {
 TEST(FindCylinders, MixedRedTabletops) {
   if (seed_from_env("GF_MIX_SEED", "mixed red tabletops", mixed_tabletops)) return;
   const Tally t = over_seeds({81, 82, 83}, "mixed red tabletops", mixed_tabletops);
-  expect_figures(t, 140, 147, 4);  // 146 and 6 before concave_cut (session 20)
+  // 146 and 6 before concave_cut (session 20); 147 and 4 before the two-faces test (session 21).
+  expect_figures(t, 140, 147, 3);
 }
 
 // A red surface larger than any object under the cans: a table or the floor of a colour inside
@@ -1181,5 +1183,7 @@ TEST(FindCylinders, CansOnRedSurfaces) {
   const Tally before = over_seeds({91, 92, 93}, "cans on red surfaces, no support cut", uncut);
   const Tally t = over_seeds({91, 92, 93}, "cans on red surfaces", cut);
   EXPECT_EQ(before.required, t.required);  // the same scenes
-  expect_figures(t, 110, 116, 2);  // 4 false before outline_fit read the mask before support_cut (session 20)
+  // 4 false before outline_fit read the mask before support_cut (session 20), 2 before the two-faces test
+  // (session 21).
+  expect_figures(t, 110, 116, 0);
 }

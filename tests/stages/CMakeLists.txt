@@ -15,7 +15,8 @@ graspflow_test(test_select SOURCES test_select.cpp LIBS graspflow_stages_vision)
 # ---- geometry (stages/geometry, plugins/geometry): owner "geometry" ----------------------------------------
 # geometry_synth.hpp renders analytic depth scenes (floor, boxes, cylinders) for these tests.
 graspflow_test(test_cylinder_fit SOURCES test_cylinder_fit.cpp LIBS graspflow_stages_geometry graspflow_stages_sim ${PCL_LIBRARIES})
-graspflow_test(test_cylinder_shapes SOURCES test_cylinder_shapes.cpp LIBS graspflow_stages_geometry ${PCL_LIBRARIES})
+graspflow_test(test_cylinder_shapes SOURCES test_cylinder_shapes.cpp
+               LIBS graspflow_stages_geometry graspflow_stages_sim ${PCL_LIBRARIES})
 graspflow_test(test_tangent_face SOURCES test_tangent_face.cpp LIBS graspflow_stages_geometry)
 graspflow_test(test_outline_fit SOURCES test_outline_fit.cpp LIBS graspflow_stages_geometry)
 graspflow_test(test_depth_grow SOURCES test_depth_grow.cpp LIBS graspflow_stages_geometry)

@@ -20,6 +20,7 @@ inline geometry::CylinderConfig find_cylinders_fit() {  // its `fit` (free axis,
   c.min_points = 40;
   c.max_faces = 3;
   c.run_on_ratio = 0.05;
+  c.max_faces_ratio = 1.0;
   return c;
 }
 

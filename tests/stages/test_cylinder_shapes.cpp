@@ -17,6 +17,9 @@
 #include "geometry_synth.hpp"
 #include "graspflow/stages/geometry/cylinder_fit.hpp"
 #include "graspflow/stages/geometry/normals.hpp"
+#include "graspflow/stages/sim/simulator.hpp"
+#include "red_objects.hpp"
+#include "tabletop_view.hpp"
 
 using namespace gf;
 using namespace gf::geometry;
@@ -423,4 +426,68 @@ TEST(CylinderShapes, BowlsAreNotCylinders) {
   EXPECT_LE(r_max, 0.003);
   EXPECT_LE(bowls, n / 10);
   EXPECT_LT(2 * bowls, without_taper);
+}
+
+// A red can on the floor, alone or with a red box beside it that hides part of it from some views,
+// rendered by the simulator (Kinect noise) from a random tabletop view 0.9-1.5 m away; the can's pixels (its
+// object id) as a cloud as graphs/find_cylinders.json makes it, fitted with or without the two-faces test
+// (max_faces_ratio). `visible` is its pixel count.
+namespace {
+Cylinder fit_can(const gf::sim::World& w, const Eigen::Isometry3d& T_world_camera, unsigned seed, bool faces,
+                 int* visible) {
+  gf::sim::Simulator sim(w, seed);
+  const gf::sim::Frame f = sim.render(T_world_camera, 1'000'000'000);
+  const cv::Mat mask = f.object_ids == 0;
+  *visible = cv::countNonZero(mask);
+  CylinderConfig cfg = graph_config();
+  if (!faces) cfg.max_faces_ratio = 0;
+  return fit_cylinder(
+      masked_cloud(f.depth, sim.camera(), mask, f.T_world_camera, gf::testing::find_cylinders_cloud()), cfg);
+}
+}  // namespace
+
+// Seen from a metre and more, a box's edge is rounded by the depth normals' step (8 mm) and their noise, and
+// a cylinder fits it: its normals turn in the median as a cylinder's would (min_normal_turn), but in two
+// plateaus, the faces' normals about 90 degrees apart. Such edges were the largest class of false cylinders
+// of the mixed tabletops (28 of 52 on seeds 8801-8840; FindCylinders in test_graphs_cylinders measures the
+// graph). The two-faces test refuses them: a two-level step explains the normals with at most
+// max_faces_ratio (1) x the cylinder's squared error, its levels 45 deg apart or more. What it must never do
+// is refuse a can: the two halves of a can's arc are half the arc apart (30 deg on the narrowest arc
+// min_arc_deg admits), and a step explains a can's normals worse than the cylinder. Here over cans standing
+// and lying, alone and with a box beside them that hides part of their arc (the narrow arcs are where the
+// two models come closest).
+TEST(CylinderShapes, ACanIsNeverTakenForTwoFaces) {
+  std::mt19937 rng(41);
+  std::uniform_real_distribution<double> U(0, 1);
+  int cans = 0, without = 0, with = 0, faces = 0, narrow = 0;
+  for (int i = 0; i < 240; ++i) {
+    gf::sim::World w;
+    w.camera.depth_jitter_ms = 0;
+    gf::sim::Object can = gf::test::random_red_object("can", gf::sim::Shape::Cylinder, rng);
+    w.objects.push_back(can);
+    if (i % 3 != 0) {  // a box beside it, 5-25 mm from its side, in any direction
+      gf::sim::Object box = gf::test::random_red_object("box", gf::sim::Shape::Box, rng);
+      const double a = 2 * 3.14159265358979323846 * U(rng), gap = 0.005 + 0.02 * U(rng);
+      const double reach = can.radius + gap + 0.5 * std::max(box.size.x(), box.size.y());
+      box.position = {reach * std::cos(a), reach * std::sin(a), gf::test::rest_height(box)};
+      w.objects.push_back(box);
+    }
+    const Eigen::Isometry3d T = gf::test::random_tabletop_view(rng, {0, 0, 0.05});
+    int px = 0;
+    const Cylinder off = fit_can(w, T, 700 + unsigned(i), false, &px);
+    const Cylinder on = fit_can(w, T, 700 + unsigned(i), true, &px);
+    if (px < 400) continue;  // off the image, or hidden behind the box
+    ++cans, without += off.valid, with += on.valid, narrow += off.valid && off.arc_deg <= 80;
+    const bool two = on.reason.substr(0, on.reason.find("; with")).find("two faces") != std::string::npos;
+    faces += two;
+    if (two) std::printf("  can %d (r %.1f mm) refused: %s\n", i, can.radius * 1e3, on.reason.c_str());
+  }
+  std::printf(
+      "cans: %d of %d accepted without the two-faces test (%d on an arc of 80 deg or less), %d with it, %d "
+      "refused as two faces\n",
+      without, cans, narrow, with, faces);
+  EXPECT_GE(cans, 120);
+  EXPECT_GE(narrow, 10);
+  EXPECT_EQ(faces, 0);
+  EXPECT_EQ(with, without);
 }

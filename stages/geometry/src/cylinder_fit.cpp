@@ -282,6 +282,19 @@ double angle_diff(double x, double y) {
   return d > kPi ? d - 2 * kPi : d < -kPi ? d + 2 * kPi : d;
 }
 
+// The angle about the axis (atan2 over e2, e1) of the inliers' mean radial direction: where the angles
+// of the visible arc are measured from, so that they never wrap.
+double mean_radial_angle(const std::vector<Eigen::Vector3d>& P, const std::vector<std::size_t>& inliers,
+                         const Eigen::Vector3d& c, const Eigen::Vector3d& a, const Eigen::Vector3d& e1,
+                         const Eigen::Vector3d& e2) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (std::size_t k : inliers) {
+    const Eigen::Vector3d q = P[k] - c;
+    mean += (q - q.dot(a) * a).normalized();
+  }
+  return std::atan2(mean.dot(e2), mean.dot(e1));
+}
+
 // How fast the inlier normals turn around the axis per unit turn of their positions: 1 on a cylinder (the
 // normal is radial), 0 on a flat face (one normal across the face). Positions are binned by angle (10 deg,
 // from the mean radial direction); per bin the mean of (normal angle - position angle); the rate is 1 + the
@@ -293,12 +306,7 @@ double angle_diff(double x, double y) {
 double normal_turn_rate(const std::vector<Eigen::Vector3d>& P, const std::vector<std::size_t>& inliers,
                         const std::vector<double>& normal_angle, const Eigen::Vector3d& c,
                         const Eigen::Vector3d& a, const Eigen::Vector3d& e1, const Eigen::Vector3d& e2) {
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (std::size_t k : inliers) {
-    const Eigen::Vector3d q = P[k] - c;
-    mean += (q - q.dot(a) * a).normalized();
-  }
-  const double ref = std::atan2(mean.dot(e2), mean.dot(e1));
+  const double ref = mean_radial_angle(P, inliers, c, a, e1, e2);
   double sum[36] = {0};
   int cnt[36] = {0};
   for (std::size_t i = 0; i < inliers.size(); ++i) {
@@ -318,6 +326,55 @@ double normal_turn_rate(const std::vector<Eigen::Vector3d>& P, const std::vector
   const auto mid = slopes.begin() + std::ptrdiff_t(slopes.size() / 2);
   std::nth_element(slopes.begin(), mid, slopes.end());
   return 1 + *mid;
+}
+
+// Two flat faces meeting at an edge, as a model of the inlier normals: the best two-level step of the
+// normal angle over the position angle around the axis (one normal per face, the edge anywhere), against
+// the cylinder's model, normal angle = position angle + a constant. `ratio` is the step's squared error over
+// the cylinder's; `angle_deg` the angle between its two levels. On a cylinder the step only adds its
+// quantisation to the noise (ratio > 1: 75 deg^2 over a 60-degree arc), and its levels lie half the arc
+// apart. Across a box's edge, rounded by the depth normals' step at a metre and more, the cylinder's model
+// pays the spread of the positions across each face (ratio < 1) and the levels are the faces' normals,
+// about 90 degrees apart. Outer-wall inliers only (a mug's inside faces the axis), in 2-degree bins of
+// position angle; ratio infinity under 10 of them.
+struct TwoFaces {
+  double ratio = std::numeric_limits<double>::infinity();
+  double angle_deg = 0;
+};
+
+TwoFaces two_faces(const std::vector<Eigen::Vector3d>& P, const std::vector<std::size_t>& inliers,
+                   const std::vector<double>& normal_angle, const Eigen::Vector3d& c,
+                   const Eigen::Vector3d& a, const Eigen::Vector3d& e1, const Eigen::Vector3d& e2) {
+  TwoFaces out;
+  const double ref = mean_radial_angle(P, inliers, c, a, e1, e2);
+  constexpr int kBins = 180;
+  // Per bin of position angle (from 1), then prefix sums: count, sum and sum of squares of the normal angle.
+  std::array<double, kBins + 1> cn{}, cy{}, cyy{};
+  double sd = 0, sdd = 0, m = 0;  // of normal angle - position angle
+  for (std::size_t i = 0; i < inliers.size(); ++i) {
+    const Eigen::Vector3d q = P[inliers[i]] - c;
+    const double fp = angle_diff(fast_atan2(q.dot(e2), q.dot(e1)), ref);
+    const double fn = angle_diff(normal_angle[i], ref), d = angle_diff(fn, fp);
+    if (std::abs(d) > 0.5 * kPi) continue;
+    const int b = std::clamp(int((fp + kPi) / (2 * kPi) * kBins), 0, kBins - 1) + 1;
+    cn[b] += 1, cy[b] += fn, cyy[b] += fn * fn;
+    sd += d, sdd += d * d, m += 1;
+  }
+  const double wall = sdd - sd * sd / std::max(1.0, m);
+  if (m < 10 || wall <= 0) return out;
+  for (int b = 1; b <= kBins; ++b) cn[b] += cn[b - 1], cy[b] += cy[b - 1], cyy[b] += cyy[b - 1];
+  auto spread = [&](int i, int j) {  // squared error about the mean over bins (i, j]
+    const double n = cn[j] - cn[i], y = cy[j] - cy[i];
+    return n > 0 ? cyy[j] - cyy[i] - y * y / n : 0.0;
+  };
+  double step = spread(0, kBins);
+  int edge = 0;
+  for (int j = 1; j < kBins; ++j)
+    if (const double e = spread(0, j) + spread(j, kBins); e < step) step = e, edge = j;
+  out.ratio = step / wall;
+  const double n1 = cn[edge], n2 = cn[kBins] - cn[edge];
+  if (n1 > 0 && n2 > 0) out.angle_deg = std::abs((cy[kBins] - cy[edge]) / n2 - cy[edge] / n1) * 180 / kPi;
+  return out;
 }
 
 // How much the radius changes along the axis: the range, over the inliers' axial extent less `trim` at
@@ -744,6 +801,10 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
     for (int e = 0; e < 2; ++e) run_on_x[e] = double(run_on[e]) / per;
     return std::min(run_on[0], run_on[1]) >= 5 && std::min(run_on_x[0], run_on_x[1]) >= cfg.run_on_ratio;
   };
+  // Two faces at least this far apart (a box's meet at 90 degrees; the two halves of a cylinder's arc lie
+  // half the arc apart, 30 degrees on the narrowest arc min_arc_deg admits).
+  constexpr double kFacesMinAngleDeg = 45;
+  TwoFaces faces;  // where its test runs
   if (arc_deg < cfg.min_arc_deg) {
     out.reason = "inlier normals cover " + std::to_string(int(arc_deg)) +
                  " deg around the axis < min_arc_deg " + std::to_string(int(cfg.min_arc_deg)) +
@@ -755,6 +816,15 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
         "the inlier normals turn %.2f x as fast as their points around the axis < min_normal_turn %.2f "
         "(1 on a cylinder, 0 on a plane): flat faces, not a cylinder",
         turn, cfg.min_normal_turn);
+    out.reason = buf;
+  } else if (cfg.max_faces_ratio > 0 &&
+             (faces = two_faces(P, inliers, normal_angle, best.c, a, e1, e2)).ratio <= cfg.max_faces_ratio &&
+             faces.angle_deg >= kFacesMinAngleDeg) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "two faces %.0f deg apart meeting at an edge explain the inlier normals with %.2f x the "
+                  "cylinder's squared error <= max_faces_ratio %.2f: flat faces, not a cylinder",
+                  faces.angle_deg, faces.ratio, cfg.max_faces_ratio);
     out.reason = buf;
   } else if (cfg.sphere_ratio > 0 && tilt >= 0.2 && sphere_explains_it(tilt)) {
     char buf[200];

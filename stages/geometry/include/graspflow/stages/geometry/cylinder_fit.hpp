@@ -34,7 +34,14 @@
 //     >= 2% of the inliers: a box gives one per face, the visible half of a cylinder about 14), or the
 //     normals turn around the axis less than min_normal_turn x as fast as the points do (the median over
 //     10-degree bins of the slope of mean(normal angle - position angle): a cylinder's normals are radial,
-//     rate 1; across a flat face the normal stays, rate 0; points spanning under 40 degrees: 0);
+//     rate 1; across a flat face the normal stays, rate 0; points spanning under 40 degrees: 0), or
+//     (max_faces_ratio > 0) two faces meeting at an edge explain them with at most max_faces_ratio x the
+//     cylinder's squared error, their normals 45 degrees apart or more: the best two-level step of the
+//     normal angle over the position angle around the axis, against normal angle = position angle + a
+//     constant (outer-wall inliers). A box's edge seen at a metre and more, rounded by the depth normals'
+//     step, turns as a cylinder's would in the median, but in two plateaus about 90 degrees apart; the two
+//     halves of a can's arc lie half the arc apart, and the step explains its normals worse (ratio > 1).
+//     On seeds 8801-8840 of MixedRedTabletops: 52 false cylinders -> 20, no can lost;
 //   - sphere: a sphere of 0.7-1.4 x the cylinder's radius (same two-point-plus-normals RANSAC, 64
 //     hypotheses) explains at least sphere_ratio x as many of the scored points as the cylinder does (on a
 //     cylinder a sphere holds only a band around one circle; on a ball the cylinder holds only that band)
@@ -112,6 +119,7 @@ struct CylinderConfig {
   double end_trim_m = 0.01;                 // refinement skips points this close to either end (rims, lids)
   double sphere_ratio = 1.0;     // a sphere explaining >= this x the cylinder's share of points: a sphere
   double min_normal_turn = 0.5;  // normals turning slower than this x their positions: flat faces
+  double max_faces_ratio = 0;    // > 0: two faces explaining the normals with <= this x the error: a box
   double max_taper_m = 0.003;    // the radius changing more than this along the axis: a bowl
   double profile_ratio = 1.15;   // a curved profile explaining >= this x the cylinder's points: fruit
   double run_on_ratio = 0;       // > 0: the region running on past both ends of the wall: part of an object
