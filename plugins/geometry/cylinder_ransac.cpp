@@ -54,6 +54,9 @@ class CylinderRansacNode final : public Stage {
         "profile_ratio", 1.15, 0, 100, "",
         "a wall whose radius changes along the axis explaining >= this x the cylinder's points (lids "
         "included): refused as curved along its axis, fruit (0 = no test)");
+    c.param_double("max_wall_tilt", 0, 0, 10, "",
+                   "the wall's normals tilting along the axis, away from its ends, at >= this x as fast as "
+                   "on a sphere of its radius: refused as curved along its axis, fruit (0 = no test)");
     c.param_double("run_on_ratio", 0, 0, 100, "",
                    "the region running on past both ends of the wall with >= this x the wall's points per "
                    "40 mm: refused as part of a larger object, a handle (0 = no test)");
@@ -88,6 +91,7 @@ class CylinderRansacNode final : public Stage {
     cfg_.max_faces_ratio = p.get_double("max_faces_ratio");
     cfg_.max_taper_m = p.get_double("max_taper_m");
     cfg_.profile_ratio = p.get_double("profile_ratio");
+    cfg_.max_wall_tilt = p.get_double("max_wall_tilt");
     cfg_.run_on_ratio = p.get_double("run_on_ratio");
     cfg_.max_faces = int(p.get_int("max_faces"));
     cfg_.face_normal_angle_deg = p.get_double("face_normal_angle_deg");

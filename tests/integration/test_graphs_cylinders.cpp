@@ -847,9 +847,9 @@ TEST(FindCylinders, RedFruitIsNotACylinder) {
     std::initializer_list<unsigned> seeds;
     int found, false_pos;  // today's figures: neither may get worse
   };
-  const Case cases[] = {
-      {"red fruit around a can", false, {41, 42, 43}, 78, 0},
-      {"red fruit around a can, one fruit touching it", true, {51, 52, 53}, 76, 2}};  // 72 before concave_cut
+  const Case cases[] = {{"red fruit around a can", false, {41, 42, 43}, 78, 0},
+                        // 72 found before concave_cut (session 20); 2 false before max_wall_tilt (session 21)
+                        {"red fruit around a can, one fruit touching it", true, {51, 52, 53}, 76, 1}};
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
     const Tally t = over_seeds(c.seeds, c.name, [&](unsigned seed, bool print) {
@@ -1098,8 +1098,9 @@ static Tally mixed_tabletops(unsigned seed, bool print) {
 TEST(FindCylinders, MixedRedTabletops) {
   if (seed_from_env("GF_MIX_SEED", "mixed red tabletops", mixed_tabletops)) return;
   const Tally t = over_seeds({81, 82, 83}, "mixed red tabletops", mixed_tabletops);
-  // 146 and 6 before concave_cut (session 20); 147 and 4 before the two-faces test (session 21).
-  expect_figures(t, 140, 147, 3);
+  // 146 and 6 before concave_cut (session 20); 147 and 4 before the two-faces test, 3 before max_wall_tilt
+  // (session 21).
+  expect_figures(t, 140, 147, 2);
 }
 
 // A red surface larger than any object under the cans: a table or the floor of a colour inside

@@ -21,6 +21,7 @@ inline geometry::CylinderConfig find_cylinders_fit() {  // its `fit` (free axis,
   c.max_faces = 3;
   c.run_on_ratio = 0.05;
   c.max_faces_ratio = 1.0;
+  c.max_wall_tilt = 0.3;
   return c;
 }
 

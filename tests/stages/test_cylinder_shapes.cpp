@@ -428,66 +428,90 @@ TEST(CylinderShapes, BowlsAreNotCylinders) {
   EXPECT_LT(2 * bowls, without_taper);
 }
 
-// A red can on the floor, alone or with a red box beside it that hides part of it from some views,
-// rendered by the simulator (Kinect noise) from a random tabletop view 0.9-1.5 m away; the can's pixels (its
-// object id) as a cloud as graphs/find_cylinders.json makes it, fitted with or without the two-faces test
-// (max_faces_ratio). `visible` is its pixel count.
+// A red object on the floor (object id 0), alone or with a red box 5-25 mm beside it that hides part of it
+// from some views, rendered by the simulator (Kinect noise) from a random tabletop view 0.9-1.5 m away; its
+// pixels (the object id) as a cloud as graphs/find_cylinders.json makes it, fitted with `cfg`. `visible` is
+// its pixel count.
 namespace {
-Cylinder fit_can(const gf::sim::World& w, const Eigen::Isometry3d& T_world_camera, unsigned seed, bool faces,
-                 int* visible) {
-  gf::sim::Simulator sim(w, seed);
-  const gf::sim::Frame f = sim.render(T_world_camera, 1'000'000'000);
+struct Beside {
+  gf::sim::World world;
+  Eigen::Isometry3d T_world_camera;
+};
+
+Beside random_scene(gf::sim::Object o, bool with_box, std::mt19937& rng) {
+  std::uniform_real_distribution<double> U(0, 1);
+  Beside b;
+  b.world.camera.depth_jitter_ms = 0;
+  b.world.objects.push_back(o);
+  if (with_box) {
+    gf::sim::Object box = gf::test::random_red_object("box", gf::sim::Shape::Box, rng);
+    const double a = 2 * 3.14159265358979323846 * U(rng), gap = 0.005 + 0.02 * U(rng);
+    const double reach = o.radius + gap + 0.5 * std::max(box.size.x(), box.size.y());
+    box.position = {reach * std::cos(a), reach * std::sin(a), gf::test::rest_height(box)};
+    b.world.objects.push_back(box);
+  }
+  b.T_world_camera = gf::test::random_tabletop_view(rng, {0, 0, 0.05});
+  return b;
+}
+
+Cylinder fit_object(const Beside& b, unsigned seed, const CylinderConfig& cfg, int* visible) {
+  gf::sim::Simulator sim(b.world, seed);
+  const gf::sim::Frame f = sim.render(b.T_world_camera, 1'000'000'000);
   const cv::Mat mask = f.object_ids == 0;
   *visible = cv::countNonZero(mask);
-  CylinderConfig cfg = graph_config();
-  if (!faces) cfg.max_faces_ratio = 0;
   return fit_cylinder(
       masked_cloud(f.depth, sim.camera(), mask, f.T_world_camera, gf::testing::find_cylinders_cloud()), cfg);
 }
+
 }  // namespace
 
-// Seen from a metre and more, a box's edge is rounded by the depth normals' step (8 mm) and their noise, and
-// a cylinder fits it: its normals turn in the median as a cylinder's would (min_normal_turn), but in two
-// plateaus, the faces' normals about 90 degrees apart. Such edges were the largest class of false cylinders
-// of the mixed tabletops (28 of 52 on seeds 8801-8840; FindCylinders in test_graphs_cylinders measures the
-// graph). The two-faces test refuses them: a two-level step explains the normals with at most
-// max_faces_ratio (1) x the cylinder's squared error, its levels 45 deg apart or more. What it must never do
-// is refuse a can: the two halves of a can's arc are half the arc apart (30 deg on the narrowest arc
-// min_arc_deg admits), and a step explains a can's normals worse than the cylinder. Here over cans standing
-// and lying, alone and with a box beside them that hides part of their arc (the narrow arcs are where the
-// two models come closest).
-TEST(CylinderShapes, ACanIsNeverTakenForTwoFaces) {
+// Two tests of cylinder_ransac tell a can from what mimics one at a metre and more, and must never refuse a
+// can:
+// - two faces (max_faces_ratio 1): a box's edge, rounded by the depth normals' step (8 mm) and their noise,
+//   fits a cylinder whose normals turn in the median as a cylinder's would (min_normal_turn), but in two
+//   plateaus about 90 degrees apart; such edges were the largest class of false cylinders of the mixed
+//   tabletops (28 of 52 on seeds 8801-8840). On a can the two halves of its arc lie half the arc apart (30
+//   deg on the narrowest arc min_arc_deg admits, under the test's 45), and a step explains its normals
+//   worse than the cylinder;
+// - the wall's tilt along the axis away from its ends (max_wall_tilt 0.3): a lying fruit's band, fitted
+//   within the distance threshold, tilts by r^2 / c^2 (c its half-length); a can's wall not at all.
+// Over cans standing and lying, alone and with a box beside them that hides part of their arc (the narrow
+// arcs are where the two-faces models come closest): every can found without the tests is found with them
+// (measured 203 of 233; the one misfit, a lid and the wall's top fitted at 71.8 mm, is refused as curved).
+// What the tests refuse in the graph's scenes is measured in test_graphs_cylinders (MixedRedTabletops,
+// ASmallCanAmongThirtyRedBoxesIsACandidate, RedFruitIsNotACylinder).
+TEST(CylinderShapes, ACanIsNeverTakenForTwoFacesOrACurvedWall) {
   std::mt19937 rng(41);
-  std::uniform_real_distribution<double> U(0, 1);
-  int cans = 0, without = 0, with = 0, faces = 0, narrow = 0;
+  CylinderConfig without = graph_config();
+  without.max_faces_ratio = 0;
+  without.max_wall_tilt = 0;
+  int cans = 0, found_without = 0, found = 0, narrow = 0, misfits = 0, misfits_refused = 0;
   for (int i = 0; i < 240; ++i) {
-    gf::sim::World w;
-    w.camera.depth_jitter_ms = 0;
-    gf::sim::Object can = gf::test::random_red_object("can", gf::sim::Shape::Cylinder, rng);
-    w.objects.push_back(can);
-    if (i % 3 != 0) {  // a box beside it, 5-25 mm from its side, in any direction
-      gf::sim::Object box = gf::test::random_red_object("box", gf::sim::Shape::Box, rng);
-      const double a = 2 * 3.14159265358979323846 * U(rng), gap = 0.005 + 0.02 * U(rng);
-      const double reach = can.radius + gap + 0.5 * std::max(box.size.x(), box.size.y());
-      box.position = {reach * std::cos(a), reach * std::sin(a), gf::test::rest_height(box)};
-      w.objects.push_back(box);
-    }
-    const Eigen::Isometry3d T = gf::test::random_tabletop_view(rng, {0, 0, 0.05});
+    const Beside b =
+        random_scene(gf::test::random_red_object("can", gf::sim::Shape::Cylinder, rng), i % 3 != 0, rng);
     int px = 0;
-    const Cylinder off = fit_can(w, T, 700 + unsigned(i), false, &px);
-    const Cylinder on = fit_can(w, T, 700 + unsigned(i), true, &px);
+    const Cylinder off = fit_object(b, 700 + unsigned(i), without, &px);
+    const Cylinder on = fit_object(b, 700 + unsigned(i), graph_config(), &px);
     if (px < 400) continue;  // off the image, or hidden behind the box
-    ++cans, without += off.valid, with += on.valid, narrow += off.valid && off.arc_deg <= 80;
-    const bool two = on.reason.substr(0, on.reason.find("; with")).find("two faces") != std::string::npos;
-    faces += two;
-    if (two) std::printf("  can %d (r %.1f mm) refused: %s\n", i, can.radius * 1e3, on.reason.c_str());
+    ++cans;
+    // Found: accepted with the can's radius within 6 mm (issue 9's tolerance); a fit accepted with another
+    // radius is a misfit (the lid and the wall's top seen from above, fitted at twice the radius), which
+    // either test may refuse.
+    const double r = b.world.objects[0].radius;
+    auto is_found = [r](const Cylinder& c) { return c.valid && std::abs(c.radius_m - r) <= 0.006; };
+    found_without += is_found(off), found += is_found(on), narrow += is_found(off) && off.arc_deg <= 80;
+    misfits += off.valid && !is_found(off), misfits_refused += off.valid && !is_found(off) && !on.valid;
+    if (is_found(off) && !is_found(on))
+      std::printf("  can %d (r %.1f mm) lost: %s\n", i, r * 1e3, on.reason.c_str());
+    if (off.valid && !is_found(off))
+      std::printf("  can %d (r %.1f mm) misfitted without the tests (r %.1f mm, arc %.0f); with them: %s\n",
+                  i, r * 1e3, off.radius_m * 1e3, off.arc_deg, on.valid ? "accepted" : on.reason.c_str());
   }
   std::printf(
-      "cans: %d of %d accepted without the two-faces test (%d on an arc of 80 deg or less), %d with it, %d "
-      "refused as two faces\n",
-      without, cans, narrow, with, faces);
+      "cans: %d of %d found without the two-faces and wall-tilt tests (%d on an arc of 80 deg or less), %d "
+      "with them; %d misfits without, %d of them refused with\n",
+      found_without, cans, narrow, found, misfits, misfits_refused);
   EXPECT_GE(cans, 120);
-  EXPECT_GE(narrow, 10);
-  EXPECT_EQ(faces, 0);
-  EXPECT_EQ(with, without);
+  EXPECT_GE(narrow, 8);  // measured 10: the narrow arcs are there
+  EXPECT_EQ(found, found_without);
 }

@@ -740,17 +740,30 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
   // whole in view tilts 0.5-1; one part-hidden (behind a can it touches) 0.2-0.5, as little as a can's
   // label band does (up to 0.25). Where the sphere explains 1.2 x the cylinder's points (a band: at most
   // 1.05 x), a tilt of 0.2 suffices; else it takes 0.5.
-  double tilt = 0;
-  {
-    double st = 0, sn = 0, stt = 0, stn = 0;
+  // The tilt over the inliers whose axial position lies in [lo, hi]; 0 under `at_least` of them.
+  auto tilt_over = [&](double lo, double hi, int at_least) {
+    double st = 0, sn = 0, stt = 0, stn = 0, m = 0;
     for (std::size_t k : inliers) {
       const double t = (P[k] - best.c).dot(a), n = N[k].dot(a);
-      st += t, sn += n, stt += t * t, stn += t * n;
+      if (t < lo || t > hi) continue;
+      st += t, sn += n, stt += t * t, stn += t * n, m += 1;
     }
-    const double m = double(inliers.size());
     const double var = stt - st * st / std::max(1.0, m);
-    if (m >= 3 && var > 0) tilt = best.r * (stn - st * sn / m) / var;
-  }
+    return m >= at_least && var > 0 ? best.r * (stn - st * sn / m) / var : 0.0;
+  };
+  const double inf = std::numeric_limits<double>::infinity();
+  const double tilt = tilt_over(-inf, inf, 3);
+  // The same away from the wall's ends (end_trim_m), where the depth normals blend with a lid, a rim or
+  // what the can stands on (a can's label band tilts up to 0.25 with its ends). A fruit lying, of radius r
+  // across its axis and half-length c along it, tilts by r^2 / c^2 all along its band (0.15-0.56 on the
+  // fruit that passed every other test on seeds 8801-8840 of MixedRedTabletops); a can by nothing but noise
+  // (at most 0.16 on 1,793 simulated fits there, 0.19 on the real soup can of YCB-Video 0050). Only on a
+  // band of 40 mm and 20 points or more: on a shorter one the slope is noise.
+  auto wall_tilt = [&] {
+    if (tmax - tmin < 2 * cfg.end_trim_m + 0.02) return 0.0;
+    return tilt_over(tmin + cfg.end_trim_m, tmax - cfg.end_trim_m, 20);
+  };
+  double inner_tilt = 0;
   // A wall that curls towards the axis (or away from it) past what the cylinder holds: fruit, a ball
   // squashed or drawn out. On the scored sample, as the sphere test: the profile rho(t)^2 = q0 + q1 t + q2
   // t^2 starts from the cylinder's inliers there and takes the points it explains, three rounds; it must
@@ -843,6 +856,15 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
         "cylinder",
         pct(double(prof_n) / double(sample.size())).c_str(),
         pct(double(cyl_sample) / double(sample.size())).c_str(), cfg.profile_ratio);
+    out.reason = buf;
+  } else if (cfg.max_wall_tilt > 0 && (inner_tilt = wall_tilt()) >= cfg.max_wall_tilt) {
+    char buf[240];
+    std::snprintf(
+        buf, sizeof buf,
+        "away from its ends the wall's normals tilt along the axis %.2f x as fast as on a sphere of "
+        "its radius >= max_wall_tilt %.2f (0 on a cylinder): curved along its axis (fruit, a "
+        "bowl), not a cylinder",
+        inner_tilt, cfg.max_wall_tilt);
     out.reason = buf;
   } else if (cfg.max_taper_m > 0 && tapers()) {
     char buf[200];

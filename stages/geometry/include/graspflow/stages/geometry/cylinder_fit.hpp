@@ -122,6 +122,7 @@ struct CylinderConfig {
   double max_faces_ratio = 0;    // > 0: two faces explaining the normals with <= this x the error: a box
   double max_taper_m = 0.003;    // the radius changing more than this along the axis: a bowl
   double profile_ratio = 1.15;   // a curved profile explaining >= this x the cylinder's points: fruit
+  double max_wall_tilt = 0;      // > 0: normals tilting along the axis, away from its ends: fruit, a bowl
   double run_on_ratio = 0;       // > 0: the region running on past both ends of the wall: part of an object
   int max_faces = 0;             // > 0: after a flat-face, share or radius refusal, take out this many faces
   double face_normal_angle_deg = 15;  // ... planes whose inliers' normals lie within this of the plane's
