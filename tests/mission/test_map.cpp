@@ -176,10 +176,17 @@ TEST(OccupancyMap, BoxCheckAgainstAShelf) {
   // Above the shelf top the same box is free.
   b.c.z() = 0.8 + 0.08 + 0.1;
   EXPECT_FALSE(map.box_blocked(b));
-  // Excused: the voxels inside the excuse box are ignored.
+  // Excused: the voxels inside the excuse's zone are ignored while the box is no nearer to them than its
+  // start; a box that moves further in is blocked by them.
   b.c.z() = 0.5;
-  OrientedBox excuse{{1.0, 0, 0.4}, Eigen::Matrix3d::Identity(), {0.5, 0.7, 0.6}};
+  const OrientedBox zone{{1.0, 0, 0.4}, Eigen::Matrix3d::Identity(), {0.5, 0.7, 0.6}};
+  const Excuse excuse{zone, b};
   EXPECT_FALSE(map.box_blocked(b, 0, nullptr, &excuse));
+  OrientedBox out = b, in = b;
+  out.c.x() -= 0.02;
+  in.c.x() += 0.02;
+  EXPECT_FALSE(map.box_blocked(out, 0, nullptr, &excuse));
+  EXPECT_TRUE(map.box_blocked(in, 0, nullptr, &excuse));
 }
 
 // A surface counts where it was seen, not at the face of the voxel it fell in: a shelf face 2 cm inside

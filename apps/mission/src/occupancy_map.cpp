@@ -318,7 +318,7 @@ double box_aabb_distance(const OrientedBox& box, const Eigen::Vector3d& a, const
 }  // namespace
 
 bool OccupancyMap::box_blocked(const OrientedBox& box, double clearance, Eigen::Vector3d* where,
-                               const OrientedBox* excuse) const {
+                               const Excuse* excuse) const {
   const Eigen::Vector3d& c = box.c;
   const Eigen::Matrix3d& R = box.R;
   const Eigen::Vector3d& h = box.h;
@@ -337,12 +337,13 @@ bool OccupancyMap::box_blocked(const OrientedBox& box, double clearance, Eigen::
         const Eigen::Vector3d l = Rt * (q - c);
         if (std::abs(l.x()) > lim.x() || std::abs(l.y()) > lim.y() || std::abs(l.z()) > lim.z()) continue;
         if (!blocked_idx(ix, iy, iz)) continue;
-        if (excuse && excuse->contains(q)) continue;
         // The blocked part of the voxel, nearer than the clearance to the box?
         Eigen::Vector3d a, e;
         blocked_extent(ix, iy, iz, a, e);
         const double d = box_aabb_distance(box, a, e);
         if (clearance > 0 ? d >= clearance : d > 0) continue;
+        if (excuse && excuse->zone.contains(q) && d >= box_aabb_distance(excuse->start, a, e) - 1e-4)
+          continue;  // grazed at the start, and no nearer now
         if (where) *where = q;
         return true;
       }

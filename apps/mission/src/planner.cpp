@@ -119,7 +119,7 @@ OrientedBox Planner::body_box(const BodyPose& b, double inflate) const {
   return {T.translation(), T.linear(), model_.body_half_extents_m.array() + inflate};
 }
 
-bool Planner::pose_free(const BodyPose& b, Eigen::Vector3d* voxel, const OrientedBox* excuse) const {
+bool Planner::pose_free(const BodyPose& b, Eigen::Vector3d* voxel, const Excuse* excuse) const {
   return !map_.box_blocked(body_box(b, 0), cfg_.clearance_m, voxel, excuse);
 }
 
@@ -141,7 +141,7 @@ int Planner::choose_yaw(const BodyPose& b, const std::vector<double>& yaws, std:
   return best_c >= cfg_.clearance_m ? best : -1;
 }
 
-TrajectoryCheck Planner::check(const Trajectory& t, const OrientedBox* excuse) const {
+TrajectoryCheck Planner::check(const Trajectory& t, const Excuse* excuse) const {
   TrajectoryCheck r;
   if (t.segments() == 0) return r;
   // Step: no point of the body moves more than half a voxel between samples.
@@ -167,7 +167,7 @@ TrajectoryCheck Planner::check(const Trajectory& t, const OrientedBox* excuse) c
   return r;
 }
 
-std::vector<BodyPose> Planner::search(const BodyPose& a, const BodyPose& b, const OrientedBox& excuse,
+std::vector<BodyPose> Planner::search(const BodyPose& a, const BodyPose& b, const Excuse& excuse,
                                       std::string* why) const {
   auto r3 = std::make_shared<ob::RealVectorStateSpace>(3);
   ob::RealVectorBounds bounds(3);
@@ -257,9 +257,10 @@ std::vector<BodyPose> Planner::search(const BodyPose& a, const BodyPose& b, cons
 FlightPlan Planner::plan(const BodyPose& from, const std::vector<BodyPose>& waypoints) const {
   FlightPlan f;
   // Where the drone is now is excused (it is there; its own box may graze a voxel seen since): every
-  // voxel whose centre lies within the clearance and a voxel of it. (Grown farther, by half a voxel's
-  // diagonal, it let two flights of 200 worlds graze a shelf: the excuse holds for the whole flight.)
-  const OrientedBox excuse = body_box(from, cfg_.clearance_m + map_.resolution());
+  // voxel whose centre lies within the clearance and a voxel of it, while the body comes no nearer to it.
+  // (Grown farther, by half a voxel's diagonal, it let two flights of 200 worlds graze a shelf; excused
+  // whatever the distance, a top grasp's sideways step into a shelf's corner: see Excuse.)
+  const Excuse excuse{body_box(from, cfg_.clearance_m + map_.resolution()), body_box(from, 0)};
   Trajectory direct = plan_flight(model_, from, waypoints);
   if (direct.segments() == 0) {
     f.ok = true;

@@ -68,6 +68,16 @@ struct OrientedBox {
   }
 };
 
+// What a flight may start among: the blocked voxels whose centre lies inside `zone` (the body where the
+// flight begins, grown by the clearance and a voxel: it is there, its box may graze a voxel seen since),
+// each only while the body comes no nearer to it than `start` (that body, not grown) is. The drone may
+// leave a tight pose; it may not move further into what it grazes. (Excusing the zone whatever the
+// distance let a top grasp's sideways step of 0.16 m take the body into a shelf's corner that the start
+// was 7 cm from: seed 21101, world 113.)
+struct Excuse {
+  OrientedBox zone, start;
+};
+
 struct PinholeIntrinsics {
   double fx = 525, fy = 525, cx = 319.5, cy = 239.5;
 };
@@ -102,11 +112,11 @@ class OccupancyMap {
   // "unknown, under something seen at z 0.62"); for refusal reasons.
   std::string why_blocked(const Eigen::Vector3d& p) const;
   // Does any blocked voxel overlap the box, or come nearer to it than `clearance` (Euclidean: the box
-  // grown by a ball, so its corners are rounded, as an error of the body's position is)? Voxels whose
-  // centre lies inside `excuse` are ignored. On a hit, `where` receives the centre of the first blocked
-  // voxel found.
+  // grown by a ball, so its corners are rounded, as an error of the body's position is)? The voxels that
+  // `excuse` holds are ignored while the box is no nearer to them than its start. On a hit, `where`
+  // receives the centre of the first blocked voxel found.
   bool box_blocked(const OrientedBox& box, double clearance = 0, Eigen::Vector3d* where = nullptr,
-                   const OrientedBox* excuse = nullptr) const;
+                   const Excuse* excuse = nullptr) const;
   // Distance from the box to the nearest blocked voxel, searched up to `search_m` beyond the box
   // (returns search_m when none is nearer; 0 when one overlaps).
   double box_clearance(const OrientedBox& box, double search_m) const;

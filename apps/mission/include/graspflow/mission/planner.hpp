@@ -18,7 +18,7 @@
 // trajectory that is checked again; a piece that collides gets the midpoint of its (collision-free)
 // straight line inserted, at most `smoothing_rounds` times, after which the plan flies the straight lines
 // rest-to-rest (each one checked). The volume the body occupies at the start is excused (the drone is
-// there), so it can always leave a tight pose it reached.
+// there), so it can always leave a tight pose it reached, but not move nearer to what it grazes there.
 //
 //   Planner planner(map, model, Planner::for_model(model, map_bounds_min, map_bounds_max));
 //   FlightPlan f = planner.plan(drone.setpoint(), {target});
@@ -88,21 +88,20 @@ class Planner {
   const PlannerConfig& config() const { return cfg_; }
   // The body box of a pose, grown by `inflate` on every side.
   OrientedBox body_box(const BodyPose& b, double inflate) const;
-  // Is the inflated body free at this pose? (`excuse`: blocked voxels inside it are ignored.)
-  bool pose_free(const BodyPose& b, Eigen::Vector3d* voxel = nullptr,
-                 const OrientedBox* excuse = nullptr) const;
+  // Is the inflated body free at this pose? (`excuse`: see OccupancyMap::box_blocked.)
+  bool pose_free(const BodyPose& b, Eigen::Vector3d* voxel = nullptr, const Excuse* excuse = nullptr) const;
   // Distance from the (not inflated) body to the nearest blocked voxel, up to `search_m`.
   double clearance(const BodyPose& b, double search_m = 0.3) const;
   // Among candidate yaws for a pose, the index of the one with the largest clearance if that reaches
   // clearance_m, else -1; `clearances` receives each candidate's.
   int choose_yaw(const BodyPose& b, const std::vector<double>& yaws,
                  std::vector<double>* clearances = nullptr) const;
-  TrajectoryCheck check(const Trajectory& t, const OrientedBox* excuse = nullptr) const;
+  TrajectoryCheck check(const Trajectory& t, const Excuse* excuse = nullptr) const;
   FlightPlan plan(const BodyPose& from, const std::vector<BodyPose>& waypoints) const;
 
  private:
   // OMPL path from a to b (positions and yaw, at roll a.roll); empty when none was found in time.
-  std::vector<BodyPose> search(const BodyPose& a, const BodyPose& b, const OrientedBox& excuse,
+  std::vector<BodyPose> search(const BodyPose& a, const BodyPose& b, const Excuse& excuse,
                                std::string* why) const;
 
   const OccupancyMap& map_;
