@@ -72,8 +72,8 @@ struct OrientedBox {
 // flight begins, grown by the clearance and a voxel: it is there, its box may graze a voxel seen since),
 // each only while the body comes no nearer to it than `start` (that body, not grown) is. The drone may
 // leave a tight pose; it may not move further into what it grazes. (Excusing the zone whatever the
-// distance let a top grasp's sideways step of 0.16 m take the body into a shelf's corner that the start
-// was 7 cm from: seed 21101, world 113.)
+// distance let a top grasp's step of 0.18 m take the body into a shelf's corner within the 8 cm of the
+// start that the zone reaches: seed 21101, world 113.)
 struct Excuse {
   OrientedBox zone, start;
 };
