@@ -282,17 +282,31 @@ double angle_diff(double x, double y) {
   return d > kPi ? d - 2 * kPi : d < -kPi ? d + 2 * kPi : d;
 }
 
-// The angle about the axis (atan2 over e2, e1) of the inliers' mean radial direction: where the angles
-// of the visible arc are measured from, so that they never wrap.
-double mean_radial_angle(const std::vector<Eigen::Vector3d>& P, const std::vector<std::size_t>& inliers,
-                         const Eigen::Vector3d& c, const Eigen::Vector3d& a, const Eigen::Vector3d& e1,
-                         const Eigen::Vector3d& e2) {
+// Each inlier's position and normal as angles about the axis (radians), both measured from the inliers'
+// mean radial direction, so that the angles of the visible arc never wrap. What the turn and two-faces
+// tests read; `normal_angle` holds each inlier's normal angle, atan2(n.e2, n.e1) (fast_atan2).
+struct ArcAngles {
+  std::vector<double> position, normal;
+};
+
+ArcAngles arc_angles(const std::vector<Eigen::Vector3d>& P, const std::vector<std::size_t>& inliers,
+                     const std::vector<double>& normal_angle, const Eigen::Vector3d& c,
+                     const Eigen::Vector3d& a, const Eigen::Vector3d& e1, const Eigen::Vector3d& e2) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (std::size_t k : inliers) {
     const Eigen::Vector3d q = P[k] - c;
     mean += (q - q.dot(a) * a).normalized();
   }
-  return std::atan2(mean.dot(e2), mean.dot(e1));
+  const double ref = std::atan2(mean.dot(e2), mean.dot(e1));
+  ArcAngles out;
+  out.position.resize(inliers.size());
+  out.normal.resize(inliers.size());
+  for (std::size_t i = 0; i < inliers.size(); ++i) {
+    const Eigen::Vector3d q = P[inliers[i]] - c;
+    out.position[i] = angle_diff(fast_atan2(q.dot(e2), q.dot(e1)), ref);
+    out.normal[i] = angle_diff(normal_angle[i], ref);
+  }
+  return out;
 }
 
 // How fast the inlier normals turn around the axis per unit turn of their positions: 1 on a cylinder (the
@@ -302,22 +316,16 @@ double mean_radial_angle(const std::vector<Eigen::Vector3d>& P, const std::vecto
 // of single normals averages out and the blended normals at the silhouettes weigh one bin each. 0 when
 // fewer than three slopes exist: points spanning less than 40 degrees around the axis show no turn (a
 // narrow strip of a flat face with noisy normals).
-// `normal_angle` holds each inlier's normal angle about the axis, atan2(n.e2, n.e1) (fast_atan2).
-double normal_turn_rate(const std::vector<Eigen::Vector3d>& P, const std::vector<std::size_t>& inliers,
-                        const std::vector<double>& normal_angle, const Eigen::Vector3d& c,
-                        const Eigen::Vector3d& a, const Eigen::Vector3d& e1, const Eigen::Vector3d& e2) {
-  const double ref = mean_radial_angle(P, inliers, c, a, e1, e2);
+double normal_turn_rate(const ArcAngles& arc) {
   double sum[36] = {0};
   int cnt[36] = {0};
-  for (std::size_t i = 0; i < inliers.size(); ++i) {
-    const Eigen::Vector3d q = P[inliers[i]] - c;
-    const double fp = angle_diff(fast_atan2(q.dot(e2), q.dot(e1)), ref);
-    const double fn = angle_diff(normal_angle[i], ref);
+  for (std::size_t i = 0; i < arc.position.size(); ++i) {
+    const double fp = arc.position[i];
     const int b = std::clamp(int((fp * 180 / kPi + 180) / 10), 0, 35);
-    sum[b] += angle_diff(fn, fp) * 180 / kPi;
+    sum[b] += angle_diff(arc.normal[i], fp) * 180 / kPi;
     ++cnt[b];
   }
-  const int need = std::max(5, int(0.01 * double(inliers.size())));
+  const int need = std::max(5, int(0.01 * double(arc.position.size())));
   std::vector<double> slopes;
   for (int b = 0; b + 1 < 36; ++b)
     if (cnt[b] >= need && cnt[b + 1] >= need)
@@ -342,19 +350,14 @@ struct TwoFaces {
   double angle_deg = 0;
 };
 
-TwoFaces two_faces(const std::vector<Eigen::Vector3d>& P, const std::vector<std::size_t>& inliers,
-                   const std::vector<double>& normal_angle, const Eigen::Vector3d& c,
-                   const Eigen::Vector3d& a, const Eigen::Vector3d& e1, const Eigen::Vector3d& e2) {
+TwoFaces two_faces(const ArcAngles& arc) {
   TwoFaces out;
-  const double ref = mean_radial_angle(P, inliers, c, a, e1, e2);
   constexpr int kBins = 180;
   // Per bin of position angle (from 1), then prefix sums: count, sum and sum of squares of the normal angle.
   std::array<double, kBins + 1> cn{}, cy{}, cyy{};
   double sd = 0, sdd = 0, m = 0;  // of normal angle - position angle
-  for (std::size_t i = 0; i < inliers.size(); ++i) {
-    const Eigen::Vector3d q = P[inliers[i]] - c;
-    const double fp = angle_diff(fast_atan2(q.dot(e2), q.dot(e1)), ref);
-    const double fn = angle_diff(normal_angle[i], ref), d = angle_diff(fn, fp);
+  for (std::size_t i = 0; i < arc.position.size(); ++i) {
+    const double fp = arc.position[i], fn = arc.normal[i], d = angle_diff(fn, fp);
     if (std::abs(d) > 0.5 * kPi) continue;
     const int b = std::clamp(int((fp + kPi) / (2 * kPi) * kBins), 0, kBins - 1) + 1;
     cn[b] += 1, cy[b] += fn, cyy[b] += fn * fn;
@@ -700,7 +703,8 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
   int lid = 0;
   for (std::size_t k = 0; k < P.size(); ++k) lid += on_lid(k);
   const double share = double(inliers.size() + std::size_t(lid)) / double(P.size());
-  const double turn = normal_turn_rate(P, inliers, normal_angle, best.c, a, e1, e2);
+  const ArcAngles arc = arc_angles(P, inliers, normal_angle, best.c, a, e1, e2);
+  const double turn = normal_turn_rate(arc);
   out.arc_deg = arc_deg;
   out.inlier_ratio = share;
   auto pct = [](double x) { return std::to_string(int(std::lround(100 * x))) + "%"; };
@@ -830,8 +834,7 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
         "(1 on a cylinder, 0 on a plane): flat faces, not a cylinder",
         turn, cfg.min_normal_turn);
     out.reason = buf;
-  } else if (cfg.max_faces_ratio > 0 &&
-             (faces = two_faces(P, inliers, normal_angle, best.c, a, e1, e2)).ratio <= cfg.max_faces_ratio &&
+  } else if (cfg.max_faces_ratio > 0 && (faces = two_faces(arc)).ratio <= cfg.max_faces_ratio &&
              faces.angle_deg >= kFacesMinAngleDeg) {
     char buf[256];
     std::snprintf(buf, sizeof buf,
