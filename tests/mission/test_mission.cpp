@@ -374,6 +374,32 @@ TEST(MissionMemory, AGraspIsNeverPlannedOnAnObjectProcessedBefore) {
   }
 }
 
+// A plan fitted on another object seen before is that object's, not the one being processed, whatever
+// that other object's status. World 18 of seed 21401 (noisy odometry, the campaign's mission seed), first
+// flown in session 21: `middle_0` stands on a shelf behind `edge_1` (grasped before) as seen from its
+// approach pose, and `edge_0` stands 0.19 m beside it. The forward view's centroid nearest the target was
+// `edge_0`'s, inside the wide gate of `middle_0`'s track (noisy odometry); the grasp planned on it was
+// refused for the shelf, and `edge_0`, approached later as its own track, was "refused before": 1 revisit,
+// `edge_0` processed twice and `middle_0` never. Now the side plan refuses a cylinder that the memory
+// associates with another track (seen or processed), keeps its aim, and `edge_0` is grasped as itself.
+TEST(MissionSide, AnObjectHiddenFromTheSideIsNotTakenForItsNeighbour) {
+  const gf::sim::World w = gf::sim::generate_world(21401, 18);
+  MissionConfig cfg;
+  cfg.drone.odometry = Odometry::Noisy;
+  cfg.seed = 21401 * 100003ull + 18;
+  const MissionReport r = Mission(w, cfg, *env().per).run();
+  EXPECT_EQ(r.revisits, 0) << w.file;
+  EXPECT_EQ(r.collisions, 0) << w.file;
+  EXPECT_EQ(count(r.log, "LAND", "DONE"), 1);
+  const ObjectReport* hidden = find(r, "middle_0");
+  ASSERT_NE(hidden, nullptr);
+  EXPECT_FALSE(hidden->grasped);
+  EXPECT_NE(hidden->reason.find("not processed yet), not track"), std::string::npos) << hidden->reason;
+  const ObjectReport* beside = find(r, "edge_0");
+  ASSERT_NE(beside, nullptr);
+  EXPECT_TRUE(beside->grasped) << beside->reason;
+}
+
 // A red can on a reddish table is one red region with it: the table's flat faces, wider than any object,
 // are taken out of the mask (support_cut in detect_red.json) and the can is a region of its own. Without
 // the cut (a support no object can span is never found: max_object_m 100 m) the region is wider than

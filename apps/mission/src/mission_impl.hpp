@@ -168,8 +168,16 @@ struct Mission::Impl {
   // associates it with that track rather than with the one being processed; -1 when none. A track's gate
   // holds every place it was seen, so an object near one processed before may lie inside both gates.
   int processed_track_at(const Eigen::Vector3d& p, const View& v) const {
+    const int k = other_track_at(p, v);
+    return k >= 0 && memory.track(k).closed() ? k : -1;
+  }
+  // The track other than the one being processed (of any status) that the memory associates a point seen
+  // in `v` with (nearer its gate, normalized by the gate's width); -1 when none. A plan fitted on another
+  // object seen before (one standing in front of the object or beside it while the object hides behind it)
+  // is that object's, even when it also lies in the wide gate of the one being processed.
+  int other_track_at(const Eigen::Vector3d& p, const View& v) const {
     const int k = memory.associate(detection(p, v, cfg.object_radius_m));
-    return k >= 0 && k != cur_track && memory.track(k).closed() ? k : -1;
+    return k >= 0 && k != cur_track ? k : -1;
   }
   void open_object(int track);
   Step retry(State again, const std::string& why);

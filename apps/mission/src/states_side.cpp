@@ -243,7 +243,8 @@ Mission::Impl::Step Mission::Impl::side_descend_nearer(const std::string& first)
 
 Mission::Impl::Step Mission::Impl::side_plan() {
   Fused f;
-  // The last centroid seen, when it is the object's (inside its track's gate): where a retry re-aims.
+  // The last centroid seen, when it is the object's (inside its track's gate, nearer it than any other
+  // track's): where a retry re-aims.
   Eigen::Vector3d aim = Eigen::Vector3d::Zero();
   bool have_aim = false;
   for (int i = 0; i < std::max(1, cfg.plan_frames); ++i) {
@@ -262,8 +263,8 @@ Mission::Impl::Step Mission::Impl::side_plan() {
     in.camera_position = v.T_est_camera.translation();
     gf::Grasp g = estimate_grasp(in, PoseEstimatorConfig{});
     if (i == 0) overlay(v, "side_plan", std::string("side plan: ") + to_string(g.mode) + " " + g.reason, &g);
-    if (cen && cen->valid) {
-      have_aim = track_gate_margin(cen->p, v) >= 0;
+    if (cen && cen->valid && track_gate_margin(cen->p, v) >= 0 && other_track_at(cen->p, v) < 0) {
+      have_aim = true;
       aim = cen->p;
     }
     ++f.n;
@@ -285,12 +286,15 @@ Mission::Impl::Step Mission::Impl::side_plan() {
             fmt("the cylinder in view at %s is not track %d (%.2f m outside its gate): another object "
                 "in front of it or beside it",
                 vec3(g.point).c_str(), cur_track, -m);
-      } else if (const int k = processed_track_at(g.point, v); k >= 0) {
+      } else if (const int k = other_track_at(g.point, v); k >= 0) {
         g.mode = gf::Grasp::None;
-        g.reason =
-            fmt("the cylinder in view at %s is track %d, %s before: an object processed before in "
-                "front of track %d or beside it",
-                vec3(g.point).c_str(), k, to_string(memory.track(k).status), cur_track);
+        const Track& t = memory.track(k);
+        g.reason = t.closed() ? fmt("the cylinder in view at %s is track %d, %s before: an object processed "
+                                    "before in front of track %d or beside it",
+                                    vec3(g.point).c_str(), k, to_string(t.status), cur_track)
+                              : fmt("the cylinder in view at %s is track %d (seen at %s, not processed yet), "
+                                    "not track %d: another object in front of it or beside it",
+                                    vec3(g.point).c_str(), k, vec3(t.p).c_str(), cur_track);
       }
     }
     if (g.mode == gf::Grasp::Side)
@@ -313,8 +317,10 @@ Mission::Impl::Step Mission::Impl::side_plan() {
       return refuse("no side grasp from the forward view: " + f.refusal +
                     "; no safe pose to re-aim: " + fl.reason);
     ++cur.retries;  // only once the retry is flown: a refusal counts no retry (the table's argument)
-    return {Outcome::Retry, "retry " + std::to_string(cur.retries) + "/" + std::to_string(cfg.max_retries) +
-                                ": " + f.refusal + "; re-aimed at the centroid"};
+    return {
+        Outcome::Retry,
+        "retry " + std::to_string(cur.retries) + "/" + std::to_string(cfg.max_retries) + ": " + f.refusal +
+            (have_aim ? "; re-aimed at the centroid" : "; the aim kept (no centroid of the object in view)")};
   }
   plan = f.result();
   plan.yaw_deg = f.first.yaw_deg;  // the approach yaw, from the edge

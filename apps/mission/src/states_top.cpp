@@ -34,12 +34,15 @@ Mission::Impl::Step Mission::Impl::top_plan() {
       if (f.refusal.empty()) f.refusal = "verify refused: " + ver->reason;
     } else if (!g || g->mode != gf::Grasp::Top) {
       if (f.refusal.empty()) f.refusal = "no top grasp: " + (g ? g->reason : std::string("no plan"));
-    } else if (const int k = processed_track_at(g->point, v); k >= 0) {
+    } else if (const int k = other_track_at(g->point, v); k >= 0) {
+      const Track& t = memory.track(k);
       if (f.refusal.empty())
-        f.refusal =
-            fmt("the cylinder in view at %s is track %d, %s before: an object processed before "
-                "beside track %d",
-                vec3(g->point).c_str(), k, to_string(memory.track(k).status), cur_track);
+        f.refusal = t.closed() ? fmt("the cylinder in view at %s is track %d, %s before: an object "
+                                     "processed before beside track %d",
+                                     vec3(g->point).c_str(), k, to_string(t.status), cur_track)
+                               : fmt("the cylinder in view at %s is track %d (seen at %s, not processed "
+                                     "yet), not track %d: another object beside it",
+                                     vec3(g->point).c_str(), k, vec3(t.p).c_str(), cur_track);
     } else {
       f.add(*g);
       if (cyl && cyl->valid) {
