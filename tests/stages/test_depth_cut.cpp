@@ -9,6 +9,7 @@
 #include <random>
 
 #include "graspflow/stages/geometry/depth_cut.hpp"
+#include "graspflow/stages/geometry/pinhole.hpp"
 
 using gf::geometry::depth_cut;
 using gf::geometry::DepthCutConfig;
@@ -66,4 +67,28 @@ TEST(DepthCut, ACanInFrontOfABoxComesApart) {
   EXPECT_EQ(cv::countNonZero(out.colRange(0, 19)), 19 * 20);
   EXPECT_EQ(cv::countNonZero(out.colRange(21, 40)), 19 * 20);
   EXPECT_THROW(depth_cut(mask, cv::Mat(20, 40, CV_64FC1)), std::invalid_argument);
+}
+
+// mask_pixels (pinhole.hpp), which depth_cut and concave_cut visit the mask with: the same pixels in the
+// same order as cv::findNonZero, on widths that are and are not a multiple of its 8-byte step, on a mask
+// that is a view into a larger one (rows not contiguous), from empty to full, single pixels at the row
+// ends included.
+TEST(DepthCut, MaskPixelsAreFindNonZerosPixels) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(0, 1);
+  for (int trial = 0; trial < 60; ++trial) {
+    const int w = 1 + int(U(rng) * 70), h = 1 + int(U(rng) * 20);
+    cv::Mat big(h + 4, w + 9, CV_8UC1, cv::Scalar(255));
+    cv::Mat m = big(cv::Rect(3, 2, w, h));
+    const double density = trial % 6 == 0 ? 0.0 : trial % 6 == 1 ? 1.0 : U(rng) * 0.3;
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) m.at<uchar>(v, u) = U(rng) < density ? uchar(1 + U(rng) * 254) : 0;
+    if (trial % 6 == 2) m.at<uchar>(0, w - 1) = 7, m.at<uchar>(h - 1, 0) = 9;
+    std::vector<cv::Point> want, got;
+    if (cv::countNonZero(m) > 0) cv::findNonZero(m, want);
+    gf::geometry::mask_pixels(m, got);
+    ASSERT_EQ(got, want) << "trial " << trial << ": " << w << "x" << h << ", density " << density;
+  }
+  std::vector<cv::Point> got;
+  EXPECT_THROW(gf::geometry::mask_pixels(cv::Mat(4, 4, CV_32FC1), got), std::invalid_argument);
 }

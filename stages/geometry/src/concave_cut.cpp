@@ -18,7 +18,7 @@ ConcaveCut concave_cut(const cv::Mat& mask, const cv::Mat& depth, const Camera& 
   ConcaveCut out;
   out.mask = mask;
   std::vector<cv::Point> on;
-  cv::findNonZero(mask, on);
+  mask_pixels(mask, on);
   if (on.empty()) return out;
   const cv::Rect box = cv::boundingRect(on);
   const int s = std::max(1, cfg.stride_px);

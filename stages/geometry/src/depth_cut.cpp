@@ -7,6 +7,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "graspflow/stages/geometry/pinhole.hpp"
+
 namespace gf::geometry {
 
 cv::Mat depth_cut(const cv::Mat& mask, const cv::Mat& depth, const DepthCutConfig& cfg) {
@@ -18,9 +20,9 @@ cv::Mat depth_cut(const cv::Mat& mask, const cv::Mat& depth, const DepthCutConfi
         std::to_string(depth.type()) + ")");
   cv::Mat out = cv::Mat::zeros(mask.size(), CV_8UC1);
   const int W = mask.cols, H = mask.rows;
-  // Only the mask's pixels (a few percent of the image; cv::findNonZero finds them with SIMD).
+  // Only the mask's pixels (a few percent of the image).
   std::vector<cv::Point> on;
-  cv::findNonZero(mask, on);
+  mask_pixels(mask, on);
   for (const cv::Point& p : on) {
     const int u = p.x, v = p.y;
     const float zc = depth.ptr<float>(v)[u];

@@ -48,20 +48,29 @@ Model refit(Model m, const std::vector<Eigen::Vector3d>& pts, double sigma) {
   constexpr double kHuber = 1.5;
   for (int it = 0; it < 15; ++it) {
     const Eigen::Vector3d u1 = m.a.unitOrthogonal(), u2 = m.a.cross(u1);
-    Eigen::Matrix<double, 5, 5> H = Eigen::Matrix<double, 5, 5>::Zero();
-    Eigen::Matrix<double, 5, 1> g = Eigen::Matrix<double, 5, 1>::Zero();
+    // H = sum w J J^T over J = -(o1, o2, t o1, t o2, 1), g = sum w e J; by hand, upper triangle (the
+    // signs cancel in H): Eigen's rank update of a 5x5 per point costs more than the rest of the step.
+    double h[5][5] = {}, gs[5] = {};
     for (const auto& p : pts) {
       const OnAxis q = on_axis(m, p);
       // d(e)/d(point shift along u) = -out.u; d(e)/d(axis tilt towards u, about c) = -t out.u.
       const double o1 = q.out.dot(u1), o2 = q.out.dot(u2);
-      Eigen::Matrix<double, 5, 1> J;
-      J << -o1, -o2, -q.t * o1, -q.t * o2, -1;
       const double s = std::abs(q.e) / sigma;
       const double w = s <= kHuber ? 1 : kHuber / s;
-      H.selfadjointView<Eigen::Upper>().rankUpdate(J, w);
-      g += w * q.e * J;
+      const double j[5] = {o1, o2, q.t * o1, q.t * o2, 1};
+      for (int r = 0; r < 5; ++r) {
+        const double wj = w * j[r];
+        for (int c = r; c < 5; ++c) h[r][c] += wj * j[c];
+        gs[r] -= wj * q.e;
+      }
     }
-    const Eigen::Matrix<double, 5, 1> d = -H.selfadjointView<Eigen::Upper>().ldlt().solve(g);
+    Eigen::Matrix<double, 5, 5> H;
+    Eigen::Matrix<double, 5, 1> g;
+    for (int r = 0; r < 5; ++r) {
+      g(r) = gs[r];
+      for (int c = r; c < 5; ++c) H(r, c) = H(c, r) = h[r][c];
+    }
+    const Eigen::Matrix<double, 5, 1> d = -H.ldlt().solve(g);
     if (!d.allFinite()) break;
     m.c += d(0) * u1 + d(1) * u2;
     m.a = (m.a + d(2) * u1 + d(3) * u2).normalized();

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -15,6 +17,24 @@ void require_type(const cv::Mat& m, int type, const char* what) {
   if (m.type() != type)
     throw std::invalid_argument(std::string(what) + " has OpenCV type " + cv::typeToString(m.type()) +
                                 ", expected " + cv::typeToString(type));
+}
+
+void mask_pixels(const cv::Mat& mask, std::vector<cv::Point>& out) {
+  require_type(mask, CV_8UC1, "mask");
+  out.clear();
+  for (int v = 0; v < mask.rows; ++v) {
+    const uchar* row = mask.ptr<uchar>(v);
+    int u = 0;
+    for (; u + 8 <= mask.cols; u += 8) {
+      uint64_t word;
+      std::memcpy(&word, row + u, 8);
+      if (!word) continue;
+      for (int k = 0; k < 8; ++k)
+        if (row[u + k]) out.emplace_back(u + k, v);
+    }
+    for (; u < mask.cols; ++u)
+      if (row[u]) out.emplace_back(u, v);
+  }
 }
 
 void require_mask_and_depth(const cv::Mat& mask, const cv::Mat& depth, const std::string& stage) {

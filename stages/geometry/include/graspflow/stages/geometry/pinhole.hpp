@@ -5,6 +5,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
@@ -51,6 +52,11 @@ double median_depth(const cv::Mat& depth, double u, double v, int window_px);
 
 // Throws std::invalid_argument naming `what` unless `m` is a non-empty matrix of `type`.
 void require_type(const cv::Mat& m, int type, const char* what);
+
+// The pixels of a CV_8UC1 mask that are not 0, row by row (what cv::findNonZero returns). It skips 8 zero
+// bytes at a time: a mask is mostly empty, and OpenCV 4.6's findNonZero tests every byte (about 0.2 ms on
+// a 640x480 mask, twice per frame in find_cylinders.json).
+void mask_pixels(const cv::Mat& mask, std::vector<cv::Point>& out);
 
 // The colour mask and the depth image a stage reads together: CV_8UC1 and CV_32FC1 of one size, else
 // std::invalid_argument naming `stage` and both sizes.
