@@ -927,12 +927,18 @@ GraphSpec flatten(const GraphSpec& spec) {
         inner->param_origin[param] = o->second;
     }
     GraphSpec flat = flatten(child);
+    std::set<std::string> feeding;  // the child's nodes that something in the child reads
+    for (const auto& m : flat.nodes)
+      for (const auto* refs : {&m.in, &m.map})
+        for (const auto& [port, ref] : *refs) feeding.insert(split_ref(ref).first);
+    for (const auto& [name, ref] : flat.outputs) feeding.insert(split_ref(ref).first);
     std::map<std::string, std::string> bound(n.in.begin(), n.in.end());  // child input -> outer reference
     auto rewrite = [&](const std::string& ref) {
       auto [id, port] = split_ref(ref);
       return port.empty() ? bound[id] : n.id + "/" + ref;
     };
     for (auto m : flat.nodes) {
+      m.feeds_in_its_file = feeding.count(m.id) > 0;
       m.id = n.id + "/" + m.id;
       if (m.file.empty()) m.file = flat.file;
       m.pointer = n.pointer + "/graph -> " + flat.file + ":" + m.pointer;
@@ -950,6 +956,24 @@ GraphSpec flatten(const GraphSpec& spec) {
     for (auto& [port, ref] : n.map) resolve(ref);
   }
   for (auto& [name, ref] : out.outputs) resolve(ref);
+  // What runs: the graph's own nodes, inner sinks, the nodes the outputs read, and what they read.
+  std::map<std::string, const NodeSpec*> by_id;
+  for (const auto& m : out.nodes) by_id[m.id] = &m;
+  std::set<std::string> live;
+  std::vector<std::string> todo;
+  auto need = [&](const std::string& id) {
+    if (by_id.count(id) && live.insert(id).second) todo.push_back(id);
+  };
+  for (const auto& m : out.nodes)
+    if (!m.feeds_in_its_file) need(m.id);
+  for (const auto& [name, ref] : out.outputs) need(split_ref(ref).first);
+  while (!todo.empty()) {
+    const NodeSpec* m = by_id.at(todo.back());
+    todo.pop_back();
+    for (const auto* refs : {&m->in, &m->map})
+      for (const auto& [port, ref] : *refs) need(split_ref(ref).first);
+  }
+  std::erase_if(out.nodes, [&](const NodeSpec& m) { return !live.count(m.id); });
   return out;
 }
 

@@ -83,6 +83,22 @@ TEST_F(Compose, FlatteningNamesInnerNodesByTheirPathAndKeepsNoSubgraphNode) {
   EXPECT_EQ(profiled.size(), 6u);
 }
 
+// An inner node that feeds only subgraph outputs the including graph leaves unused does not run (nor is it
+// profiled), at any depth; the including graph's own nodes run whatever reads them, and so does an inner
+// node that feeds nothing in its own file (a sink writes something).
+TEST_F(Compose, InnerNodesFeedingOnlyUnusedOutputsDoNotRun) {
+  gf::Graph g = load("uses_mid.json");
+  std::vector<std::string> ids;
+  for (const auto& n : g.spec().nodes) ids.push_back(n.id);
+  EXPECT_EQ(ids, (std::vector<std::string>{"s/first", "s/spare", "t/inner/first", "t/inner/spare", "own"}));
+  EXPECT_EQ(g.profiler().stats().size(), 5u);
+  for (int64_t x : {-3, 0, 41}) {
+    const gf::Frame f = g.run({{"x", int_packet(x)}}, 0);
+    EXPECT_EQ(f.output("m").get<int64_t>(), x + 5);
+    EXPECT_EQ(f.output("n").get<int64_t>(), x + 10);
+  }
+}
+
 TEST_F(Compose, SetReachesAnExposedParamThroughTwoLevels) {
   gf::Graph g = load("two_levels.json");
   gf::Graph h = load("two_levels.json", {"n.k=-40"});

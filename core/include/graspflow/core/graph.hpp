@@ -45,6 +45,9 @@ struct NodeSpec {
   std::string graph;  // subgraph file as written in the node ("" for a stage node)
   std::shared_ptr<GraphSpec> sub;  // that file, read (null when it could not be read or was refused)
   std::vector<std::pair<std::string, std::string>> map;  // body port -> list source (a map node)
+  // Set by flatten() on a node that came out of a subgraph and feeds something in its own file (another
+  // node, or the file's outputs): it runs only while the including graph uses what it feeds.
+  bool feeds_in_its_file = false;
 };
 
 struct GraphSpec {
@@ -94,7 +97,10 @@ std::shared_ptr<const Contract> node_contract(const NodeSpec& node, const Regist
 std::shared_ptr<const Contract> graph_contract(const GraphSpec& spec, const Registry& registry);
 // The same spec with every subgraph node replaced by its nodes (ids "outer/inner"), outer param values
 // applied to the inner nodes they expose, references rewritten; map bodies stay as they are (the executor
-// compiles each body on its own). Assumes `spec` is valid.
+// compiles each body on its own). An inner node is left out when it feeds only subgraph outputs that
+// the including graph does not use (find_cylinders.json takes detect_red.json's masks, not its blobs, so
+// `detect/blobs` does not run); the graph's own nodes all stay, and so does an inner node that feeds
+// nothing in its own file (a sink: it writes something). Assumes `spec` is valid.
 GraphSpec flatten(const GraphSpec& spec);
 
 }  // namespace gf
