@@ -31,6 +31,9 @@ class SupportCutNode final : public Stage {
     c.param_int("max_planes", 3, 1, 16, "", "planes fitted per blob (a table top and two of its sides)");
     c.param_double("min_width_m", 0.02, 0, 1, "m",
                    "what is left of a cut blob narrower than this is its edge");
+    c.param_double("min_support_width_m", 0.1, 0, 10, "m",
+                   "a support is this wide somewhere along max_object_m of it (a row of box tops joined by "
+                   "the top strips of cans lying at their height is not)");
     c.param_int("min_keep_px", 150, 1, 100'000'000, "px",
                 "pieces of a cut blob smaller than this are specks");
     c.param_int("stride_px", 2, 1, 64, "px", "the plane fit's sample (the cut visits every pixel)");
@@ -44,6 +47,7 @@ class SupportCutNode final : public Stage {
     cfg_.normal_step_m = p.get_double("normal_step_m");
     cfg_.max_planes = int(p.get_int("max_planes"));
     cfg_.min_width_m = p.get_double("min_width_m");
+    cfg_.min_support_width_m = p.get_double("min_support_width_m");
     cfg_.min_keep_px = int(p.get_int("min_keep_px"));
     cfg_.stride_px = int(p.get_int("stride_px"));
   }

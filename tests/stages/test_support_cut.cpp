@@ -186,6 +186,57 @@ TEST(SupportCut, ASupportGoesAndWhatStandsOnItStays) {
       scenes, worst_support, worst_object, 1000 * worst_height);
 }
 
+// Two red boxes as high as a red can is wide, the can lying between them along the row, its lids touching
+// both: one red region longer than max_object_m, and the two box tops and the can's top strip lie in one
+// plane and touch in the image. Found in MixedRedTabletops (seed 8802, scene 5): box tops and cans at their
+// height were cut as a support, and two cans with them. The can's strip (4-6 cm wide) joins the tops
+// through a neck narrower than min_support_width_m, so no wide part of the plane spans more than an object:
+// nothing is cut. (Where the neck is short, a can across a narrow gap between the boxes, the opening's
+// discs reach across it and the three tops are one wide part, as a small table would be: the rule does not
+// claim that case.) With the width test off (min_support_width_m 0, the rule before) the scenes are cut.
+TEST(SupportCut, BoxTopsJoinedByACanAtTheirHeightAreNoSupport) {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> U(0, 1);
+  int scenes = 0, cut_before = 0;
+  for (int i = 0; i < 12; ++i) {
+    gf::sim::World w;
+    w.camera.depth_jitter_ms = 0;
+    const double r = 0.027 + 0.013 * U(rng), yaw = 360 * U(rng), c = std::cos(yaw * M_PI / 180),
+                 s = std::sin(yaw * M_PI / 180);
+    const double a = 0.10 + 0.04 * U(rng), b = 0.10 + 0.04 * U(rng), depth = 0.10 + 0.04 * U(rng),
+                 len = 0.08 + 0.04 * U(rng);
+    auto at = [&](double x) { return Eigen::Vector3d(c * x, s * x, 0); };
+    gf::sim::Object box_a, can, box_b;
+    box_a.id = "box_a", box_a.shape = gf::sim::Shape::Box, box_a.size = {a, depth, 2 * r};
+    box_a.position = at(-len / 2 - 0.001 - a / 2) + Eigen::Vector3d(0, 0, r), box_a.yaw_deg = yaw;
+    can.id = "can", can.shape = gf::sim::Shape::Cylinder, can.radius = r, can.length = len;
+    can.position = {0, 0, r}, can.yaw_deg = yaw;
+    box_b = box_a, box_b.id = "box_b", box_b.size = {b, depth, 2 * r};
+    box_b.position = at(len / 2 + 0.001 + b / 2) + Eigen::Vector3d(0, 0, r);
+    w.objects = {box_a, can, box_b};
+    gf::sim::Simulator sim(w, 300 + unsigned(i));
+    const gf::sim::Frame f = sim.render(gf::test::random_tabletop_view(rng, {0, 0, 0.05}), 1'000'000'000);
+    const Red red = red_of(f.rgb);
+    const gf::geometry::SupportCut cut =
+        gf::geometry::support_cut(red.mask, red.blobs, f.depth, sim.camera());
+    EXPECT_TRUE(cut.planes.empty()) << "scene " << i << ": " << cut.planes.size() << " supports, the first "
+                                    << (cut.planes.empty() ? 0 : cut.planes[0].span_m) << " m";
+    for (std::size_t k = 0; k < w.objects.size(); ++k) {
+      const int before = count(f.object_ids, red.mask, int32_t(k));
+      if (before < 200) continue;
+      EXPECT_EQ(count(f.object_ids, cut.mask, int32_t(k)), before)
+          << "scene " << i << ": " << w.objects[k].id;
+    }
+    gf::geometry::SupportCutConfig old;
+    old.min_support_width_m = 0;
+    cut_before += !gf::geometry::support_cut(red.mask, red.blobs, f.depth, sim.camera(), old).planes.empty();
+    ++scenes;
+  }
+  EXPECT_GE(cut_before, 3) << "the scenes no longer hold what the width test is for";
+  std::printf("%d scenes of box tops joined by a can: none cut (%d cut without the width test)\n", scenes,
+              cut_before);
+}
+
 TEST(SupportCut, RefusesAMaskAndDepthOfDifferentSizes) {
   const cv::Mat mask(480, 640, CV_8UC1, cv::Scalar(0)), depth(240, 320, CV_32FC1, cv::Scalar(1.0f));
   try {

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
 #include <stdexcept>
 
 #include <Eigen/Dense>
@@ -104,6 +107,22 @@ SupportCut support_cut(const cv::Mat& mask, const Blobs& blobs, const cv::Mat& d
     // within the distance threshold of a support's plane.
     std::vector<char> cleared(all.size(), 0), tried(all.size(), 0), band(all.size(), 0);
     int cut_here = 0;
+    cv::Mat index(roi.size(), CV_32SC1, cv::Scalar(-1));  // roi pixel -> its entry in `all`
+    for (std::size_t k = 0; k < all.size(); ++k) index.at<int>(all[k].v - roi.y, all[k].u - roi.x) = int(k);
+    // Whether a piece meets a support cleared before in 3-D (within 2 cm of one of its pixels, 3 px
+    // around): a side of the table meets its top along the edge, an object's top lies its height above.
+    const auto meets_support = [&](const std::vector<std::size_t>& piece) {
+      for (std::size_t k : piece)
+        for (int dv = -3; dv <= 3; ++dv)
+          for (int du = -3; du <= 3; ++du) {
+            const int x = all[k].u - roi.x + du, y = all[k].v - roi.y + dv;
+            if (x < 0 || y < 0 || x >= roi.width || y >= roi.height) continue;
+            const int q = index.at<int>(y, x);
+            if (q >= 0 && cleared[std::size_t(q)] && (all[std::size_t(q)].p - all[k].p).norm() < 0.02)
+              return true;
+          }
+      return false;
+    };
     for (int round = 0; round < cfg.max_planes; ++round) {
       // The fit's sample: every stride-th pixel in u and v among those not cleared or tried yet.
       Points sample;
@@ -141,10 +160,77 @@ SupportCut support_cut(const cv::Mat& mask, const Blobs& blobs, const cv::Mat& d
       std::vector<std::vector<std::size_t>> pieces(static_cast<std::size_t>(n_pieces));
       for (std::size_t k : on)
         pieces[std::size_t(labels.at<int>(all[k].v - roi.y, all[k].u - roi.x))].push_back(k);
+      // Its wide core: the plane's pixels drawn on a grid in the plane (1 cm cells, or twice a pixel's
+      // footprint on it where that is larger; closed by one cell), less what an opening with a disc of
+      // min_support_width_m takes. On the plane, not in the image: a table's side seen at a grazing angle is
+      // narrow in the image only. A piece is a support when one connected part of its core spans more than
+      // max_object_m. The top strip of a can lying at the height of a box's top is narrower than the disc, so
+      // a row of box tops joined by cans has no such part (each top spans no more than its box), where a
+      // table is wide all along.
+      std::vector<double> piece_span(std::size_t(n_pieces), 0);
+      if (cfg.min_support_width_m <= 0) {
+        for (int i = 1; i < n_pieces; ++i)
+          if (int(pieces[std::size_t(i)].size()) >= cfg.min_keep_px)
+            piece_span[std::size_t(i)] = span_in_plane(all, pieces[std::size_t(i)], pl);
+      } else {
+        // The cell: 1 cm, or twice the median footprint of a pixel on the plane where that is larger (a
+        // side of a table seen at a grazing angle: its pixels lie far apart on it).
+        std::vector<double> foot;
+        foot.reserve(on.size());
+        for (std::size_t k : on)
+          foot.push_back(all[k].p.norm() / cam.fx /
+                         std::max(0.1, std::abs(pl.normal.dot(all[k].p.normalized()))));
+        std::nth_element(foot.begin(), foot.begin() + std::ptrdiff_t(foot.size() / 2), foot.end());
+        const Eigen::Vector3d e1 = pl.normal.unitOrthogonal(), e2 = pl.normal.cross(e1);
+        double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+        for (std::size_t k : on) {
+          const double x = all[k].p.dot(e1), y = all[k].p.dot(e2);
+          x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+        }
+        // (at most about 4 million cells: a floor seen out to 10 m)
+        const double cell =
+            std::max({0.01, 2 * foot[foot.size() / 2], std::sqrt((x1 - x0) * (y1 - y0) / 4e6)});
+        const int pad = 2;
+        const int gw = int((x1 - x0) / cell) + 1 + 2 * pad, gh = int((y1 - y0) / cell) + 1 + 2 * pad;
+        cv::Mat grid = cv::Mat::zeros(gh, gw, CV_8UC1);
+        std::vector<cv::Point> cell_of(all.size());
+        for (std::size_t k : on) {
+          const cv::Point c(int((all[k].p.dot(e1) - x0) / cell) + pad,
+                            int((all[k].p.dot(e2) - y0) / cell) + pad);
+          cell_of[k] = c;
+          grid.ptr<uchar>(c.y)[c.x] = 255;
+        }
+        cv::Mat core;
+        cv::morphologyEx(grid, core, cv::MORPH_CLOSE,
+                         cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
+        const int kw = int(std::lround(cfg.min_support_width_m / cell));
+        if (kw >= 2)
+          cv::morphologyEx(core, core, cv::MORPH_OPEN,
+                           cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(kw | 1, kw | 1)));
+        cv::Mat core_labels;
+        cv::connectedComponents(core, core_labels, 8, CV_32S);
+        // The parts: a connected part of the core within one piece (the grid may bridge a gap between two
+        // pieces that the image keeps open: they stay apart).
+        std::map<std::pair<int, int>, std::vector<std::size_t>> parts;  // (piece, core part) -> pixels
+        for (std::size_t k : on)
+          if (const int c = core_labels.at<int>(cell_of[k]); c > 0)
+            parts[{labels.at<int>(all[k].v - roi.y, all[k].u - roi.x), c}].push_back(k);
+        for (const auto& [key, part] : parts)
+          if (int(part.size()) >= cfg.min_keep_px)
+            piece_span[std::size_t(key.first)] =
+                std::max(piece_span[std::size_t(key.first)], span_in_plane(all, part, pl));
+      }
       bool any = false;
-      for (const auto& piece : pieces) {
+      for (std::size_t i = 0; i < pieces.size(); ++i) {
+        const auto& piece = pieces[i];
         if (piece.empty()) continue;
-        const double span = int(piece.size()) >= cfg.min_keep_px ? span_in_plane(all, piece, pl) : 0;
+        double span = piece_span[i];
+        // Narrow all along but longer than any object, and meeting a support cleared before: that support's
+        // side, seen at a grazing angle or cut by the image border.
+        if (span <= cfg.max_object_m && cut_here > 0 && int(piece.size()) >= cfg.min_keep_px)
+          if (const double whole = span_in_plane(all, piece, pl);
+              whole > cfg.max_object_m && meets_support(piece))
+            span = whole;
         if (span <= cfg.max_object_m) {
           for (std::size_t k : piece) tried[k] = 1;  // not a support: kept, and not fitted again
           continue;

@@ -10,10 +10,14 @@
 //    facing the camera. The normal test keeps an object's wall where it meets the support: a standing
 //    can's wall is 90 deg from the table's normal, a lying can's lower wall faces down, away from it.
 //    Connected pieces are found after a 5 x 5 dilation (a real sensor leaves a support's pixels speckled).
-// 3. A connected piece of them is a support when it spans more than max_object_m along its principal
-//    direction in the plane (2nd to 98th percentile): only a surface larger than any object can. Coplanar
-//    faces of several objects (box tops of one height, a can's lid beside them) are pieces of their own,
-//    each no larger than its object: kept, and left out of the next fits. A support's pixels are cleared.
+// 3. A connected piece of them is a support when a connected part of its wide core (what an opening with
+//    a disc of min_support_width_m leaves of the plane's pixels) spans more than max_object_m along its
+//    principal direction in the plane (2nd to 98th percentile): only a surface larger than any object
+//    can. Coplanar faces of several objects (box tops of one height, a can's lid beside them) are pieces
+//    of their own, each no larger than its object: kept, and left out of the next fits. So are box tops
+//    joined by the top strips of cans lying at their height (a strip is narrower than the disc: 4-8 cm
+//    for radii of 25-80 mm within the distance threshold). A support's pixels are cleared, narrow parts
+//    of its piece with them (the table between two cans standing close).
 // 4. Again on what is left, up to max_planes fits per blob (a table top and two of its sides).
 // 5. A pixel of such a blob without depth goes with the nearest pixel with depth (a face seen at a grazing
 //    angle has none).
@@ -40,6 +44,7 @@ struct SupportCutConfig {
   double normal_step_m = 0.03;
   int max_planes = 3;
   double min_width_m = 0.02;
+  double min_support_width_m = 0.1;
   int min_keep_px = 150;
   int stride_px = 2;  // the plane fit's sample; the cut visits every pixel
 };
