@@ -346,14 +346,21 @@ TEST(MissionMemory, AReddishTableIsNotAnObject) {
 // every place it was seen, and one of its scan views had taken the neighbour's blob). It was grasped
 // again: 1 revisit. Now the plan is refused when the memory associates its point with a track processed
 // before (as CLASSIFY does with the centroid), and the can behind is marked not graspable.
-TEST(MissionMemory, AGraspIsNeverPlannedOnAnObjectProcessedBefore) {
-  const gf::sim::World w = gf::sim::generate_world(606, 71);
+// World k of a campaign's seed flown as the campaign flies it (its mission seed), expecting no revisit
+// and no collision.
+MissionReport fly_campaign_world(uint64_t seed, int k, bool noisy) {
+  const gf::sim::World w = gf::sim::generate_world(seed, k);
   MissionConfig cfg;
-  cfg.drone.odometry = Odometry::Noisy;
-  cfg.seed = 606 * 100003ull + 71;
-  const MissionReport r = Mission(w, cfg, *env().per).run();
+  cfg.drone.odometry = noisy ? Odometry::Noisy : Odometry::Perfect;
+  cfg.seed = seed * 100003ull + uint64_t(k);
+  MissionReport r = Mission(w, cfg, *env().per).run();
   EXPECT_EQ(r.revisits, 0) << w.file;
   EXPECT_EQ(r.collisions, 0) << w.file;
+  return r;
+}
+
+TEST(MissionMemory, AGraspIsNeverPlannedOnAnObjectProcessedBefore) {
+  const MissionReport r = fly_campaign_world(606, 71, true);
   EXPECT_EQ(count(r.log, "LAND", "DONE"), 1);
   EXPECT_TRUE(std::any_of(r.log.begin(), r.log.end(), [](const std::string& l) {
     return l.find("grasped before: an object processed before") != std::string::npos;
@@ -363,15 +370,8 @@ TEST(MissionMemory, AGraspIsNeverPlannedOnAnObjectProcessedBefore) {
   EXPECT_EQ(grasped, 4);
   // And the two worlds of ObjectMemory.OneToOneTheDetectionNearerWhereTheTrackWasSeenKeepsIt, flown: world
   // 17 of seed 1225 (perfect) and world 13 of seed 2718 (noisy), 1 revisit each under the earlier rankings.
-  for (const auto& [seed, k, noisy] : {std::tuple<uint64_t, int, bool>{1225, 17, false}, {2718, 13, true}}) {
-    const gf::sim::World found = gf::sim::generate_world(seed, k);
-    MissionConfig c;
-    c.drone.odometry = noisy ? Odometry::Noisy : Odometry::Perfect;
-    c.seed = seed * 100003ull + uint64_t(k);
-    const MissionReport fr = Mission(found, c, *env().per).run();
-    EXPECT_EQ(fr.revisits, 0) << found.file;
-    EXPECT_EQ(fr.collisions, 0) << found.file;
-  }
+  for (const auto& [seed, k, noisy] : {std::tuple<uint64_t, int, bool>{1225, 17, false}, {2718, 13, true}})
+    fly_campaign_world(seed, k, noisy);
 }
 
 // A plan fitted on another object seen before is that object's, not the one being processed, whatever
@@ -383,13 +383,7 @@ TEST(MissionMemory, AGraspIsNeverPlannedOnAnObjectProcessedBefore) {
 // `edge_0` processed twice and `middle_0` never. Now the side plan refuses a cylinder that the memory
 // associates with another track (seen or processed), keeps its aim, and `edge_0` is grasped as itself.
 TEST(MissionSide, AnObjectHiddenFromTheSideIsNotTakenForItsNeighbour) {
-  const gf::sim::World w = gf::sim::generate_world(21401, 18);
-  MissionConfig cfg;
-  cfg.drone.odometry = Odometry::Noisy;
-  cfg.seed = 21401 * 100003ull + 18;
-  const MissionReport r = Mission(w, cfg, *env().per).run();
-  EXPECT_EQ(r.revisits, 0) << w.file;
-  EXPECT_EQ(r.collisions, 0) << w.file;
+  const MissionReport r = fly_campaign_world(21401, 18, true);
   EXPECT_EQ(count(r.log, "LAND", "DONE"), 1);
   const ObjectReport* hidden = find(r, "middle_0");
   ASSERT_NE(hidden, nullptr);
