@@ -179,6 +179,11 @@ struct Mission::Impl {
     const int k = memory.associate(detection(p, v, cfg.object_radius_m));
     return k >= 0 && k != cur_track ? k : -1;
   }
+  // Why a cylinder fitted at `p` is refused when other_track_at found track `k` there: processed before,
+  // or seen and not processed yet. `in_front`: seen from the side, where that object may also stand in
+  // front of the one being processed.
+  std::string other_track_reason(const Eigen::Vector3d& p, int k, bool in_front) const;
+
   void open_object(int track);
   Step retry(State again, const std::string& why);
   Step refuse(const std::string& why);

@@ -254,6 +254,20 @@ Mission::Impl::Step Mission::Impl::detect() {
               too_large};
 }
 
+std::string Mission::Impl::other_track_reason(const Eigen::Vector3d& p, int k, bool in_front) const {
+  const Track& t = memory.track(k);
+  auto where = [&](const std::string& of) {
+    return in_front ? "in front of " + of + " or beside it" : "beside " + of;
+  };
+  return t.closed() ? fmt("the cylinder in view at %s is track %d, %s before: an object processed before ",
+                          vec3(p).c_str(), k, to_string(t.status)) +
+                          where("track " + std::to_string(cur_track))
+                    : fmt("the cylinder in view at %s is track %d (seen at %s, not processed yet), not track "
+                          "%d: another object ",
+                          vec3(p).c_str(), k, vec3(t.p).c_str(), cur_track) +
+                          where("it");
+}
+
 Mission::Impl::Step Mission::Impl::approach() {
   const double yaw = drone.setpoint().yaw;
   if (auto f = fly_view(target, view_height, {yaw, yaw + kPi / 4, yaw - kPi / 4}); !f)

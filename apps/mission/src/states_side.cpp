@@ -288,13 +288,7 @@ Mission::Impl::Step Mission::Impl::side_plan() {
                 vec3(g.point).c_str(), cur_track, -m);
       } else if (const int k = other_track_at(g.point, v); k >= 0) {
         g.mode = gf::Grasp::None;
-        const Track& t = memory.track(k);
-        g.reason = t.closed() ? fmt("the cylinder in view at %s is track %d, %s before: an object processed "
-                                    "before in front of track %d or beside it",
-                                    vec3(g.point).c_str(), k, to_string(t.status), cur_track)
-                              : fmt("the cylinder in view at %s is track %d (seen at %s, not processed yet), "
-                                    "not track %d: another object in front of it or beside it",
-                                    vec3(g.point).c_str(), k, vec3(t.p).c_str(), cur_track);
+        g.reason = other_track_reason(g.point, k, true);
       }
     }
     if (g.mode == gf::Grasp::Side)

@@ -35,14 +35,7 @@ Mission::Impl::Step Mission::Impl::top_plan() {
     } else if (!g || g->mode != gf::Grasp::Top) {
       if (f.refusal.empty()) f.refusal = "no top grasp: " + (g ? g->reason : std::string("no plan"));
     } else if (const int k = other_track_at(g->point, v); k >= 0) {
-      const Track& t = memory.track(k);
-      if (f.refusal.empty())
-        f.refusal = t.closed() ? fmt("the cylinder in view at %s is track %d, %s before: an object "
-                                     "processed before beside track %d",
-                                     vec3(g->point).c_str(), k, to_string(t.status), cur_track)
-                               : fmt("the cylinder in view at %s is track %d (seen at %s, not processed "
-                                     "yet), not track %d: another object beside it",
-                                     vec3(g->point).c_str(), k, vec3(t.p).c_str(), cur_track);
+      if (f.refusal.empty()) f.refusal = other_track_reason(g->point, k, false);
     } else {
       f.add(*g);
       if (cyl && cyl->valid) {

@@ -105,11 +105,15 @@ SupportCut support_cut(const cv::Mat& mask, const Blobs& blobs, const cv::Mat& d
     // within the distance threshold of a support's plane.
     std::vector<char> cleared(all.size(), 0), tried(all.size(), 0), band(all.size(), 0);
     int cut_here = 0;
-    cv::Mat index(roi.size(), CV_32SC1, cv::Scalar(-1));  // roi pixel -> its entry in `all`
-    for (std::size_t k = 0; k < all.size(); ++k) index.at<int>(all[k].v - roi.y, all[k].u - roi.x) = int(k);
+    cv::Mat index;  // roi pixel -> its entry in `all`; built the first time a piece needs it
     // Whether a piece meets a support cleared before in 3-D (within 2 cm of one of its pixels, 3 px
     // around): a side of the table meets its top along the edge, an object's top lies its height above.
     const auto meets_support = [&](const std::vector<std::size_t>& piece) {
+      if (index.empty()) {
+        index = cv::Mat(roi.size(), CV_32SC1, cv::Scalar(-1));
+        for (std::size_t k = 0; k < all.size(); ++k)
+          index.at<int>(all[k].v - roi.y, all[k].u - roi.x) = int(k);
+      }
       for (std::size_t k : piece)
         for (int dv = -3; dv <= 3; ++dv)
           for (int du = -3; du <= 3; ++du) {
