@@ -54,6 +54,59 @@ struct Tester {
   }
 };
 
+// The scored sample, one array per coordinate of its points and normals, padded to an even count (the
+// pad's weight is 0), so that hypotheses are scored two points at a time (GCC's and Clang's vector
+// extension: SSE2 on x86-64, NEON on arm64). The same test as Tester's; per point the same arithmetic, in
+// two lanes whose sums are added at the end.
+using Pair = double __attribute__((vector_size(16)));
+using PairMask = long long __attribute__((vector_size(16)));
+
+struct SoaSample {
+  std::vector<Pair> px, py, pz, nx, ny, nz, w;
+  SoaSample(const std::vector<Eigen::Vector3d>& P, const std::vector<Eigen::Vector3d>& N,
+            const std::vector<std::size_t>& idx) {
+    const std::size_t pairs = (idx.size() + 1) / 2;
+    for (auto* v : {&px, &py, &pz, &nx, &ny, &nz, &w}) v->resize(pairs);
+    for (std::size_t i = 0; i < idx.size(); ++i) {
+      const Eigen::Vector3d &p = P[idx[i]], &n = N[idx[i]];
+      const std::size_t k = i / 2, l = i % 2;
+      px[k][l] = p.x(), py[k][l] = p.y(), pz[k][l] = p.z();
+      nx[k][l] = n.x(), ny[k][l] = n.y(), nz[k][l] = n.z();
+      w[k][l] = 1;
+    }
+    if (idx.size() % 2) {  // the pad: the last point again, weight 0
+      const std::size_t k = pairs - 1;
+      px[k][1] = px[k][0], py[k][1] = py[k][0], pz[k][1] = pz[k][0];
+      nx[k][1] = nx[k][0], ny[k][1] = ny[k][0], nz[k][1] = nz[k][0];
+      w[k][1] = 0;
+    }
+  }
+
+  // detail::msac_score over the sample with Tester{thr, cos_angle}: stops once the cost reaches `bound`.
+  detail::MsacScore score(const Model& m, double thr, double cos_angle, double bound) const {
+    const double cx = m.c.x(), cy = m.c.y(), cz = m.c.z(), ax = m.a.x(), ay = m.a.y(), az = m.a.z();
+    const double thr2 = thr * thr;
+    Pair cost{}, inl{};
+    const std::size_t n = px.size();
+    for (std::size_t k = 0; k < n;) {
+      for (const std::size_t end = std::min(n, k + 8); k < end; ++k) {
+        const Pair qx = px[k] - cx, qy = py[k] - cy, qz = pz[k] - cz;
+        const Pair t = qx * ax + qy * ay + qz * az;
+        const Pair dx = qx - t * ax, dy = qy - t * ay, dz = qz - t * az;
+        const Pair d2 = dx * dx + dy * dy + dz * dz;
+        const Pair dist{std::sqrt(d2[0]), std::sqrt(d2[1])};
+        const Pair res = dist - m.r, nd = nx[k] * dx + ny[k] * dy + nz[k] * dz;
+        const PairMask in =
+            (res <= thr) & (res >= -thr) & ((nd >= cos_angle * dist) | (-nd >= cos_angle * dist));
+        cost += w[k] * (in ? res * res : Pair{thr2, thr2});
+        inl += in ? w[k] : Pair{};
+      }
+      if (cost[0] + cost[1] >= bound) break;
+    }
+    return {cost[0] + cost[1], int(inl[0] + inl[1])};
+  }
+};
+
 // Sphere hypothesis (centre, radius) from two points with normals: the normal lines meet (within `thr`)
 // behind both points at the centre. False when degenerate.
 bool sphere_from_two(const Eigen::Vector3d& p1, const Eigen::Vector3d& n1, const Eigen::Vector3d& p2,
@@ -127,10 +180,6 @@ struct Normal5 {
   Eigen::Matrix<double, 5, 5> H;
   Eigen::Matrix<double, 5, 1> g;
 };
-
-// Two doubles, one per point: GCC's and Clang's vector extension (SSE2 on x86-64, NEON on arm64, plain
-// scalar code elsewhere), so the loop below handles two points per iteration on any target.
-using Pair = double __attribute__((vector_size(16)));
 
 Normal5 normal_equations(const std::vector<Eigen::Vector3d>& pts, const Model& m, const Eigen::Vector3d& e1,
                          const Eigen::Vector3d& e2, bool constrained) {
@@ -545,7 +594,6 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
   if (u.squaredNorm() > 0) u.normalize();
   const bool constrained = u.squaredNorm() > 0;
   const Tester tester{cfg.distance_threshold_m, std::cos(cfg.normal_angle_deg * kPi / 180)};
-  const double thr2 = cfg.distance_threshold_m * cfg.distance_threshold_m;
   const auto [rmin, rmax] = cfg.radius_range_m;
 
   Rng rng(cfg.seed);
@@ -556,6 +604,7 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
     for (int i = 0; i < cfg.score_points; ++i) sample.push_back(rng.below(P.size()));
   }
 
+  const SoaSample scored(P, N, sample);
   // RANSAC (MSAC score) with adaptive stop.
   Model best;
   double best_cost = std::numeric_limits<double>::infinity();
@@ -574,8 +623,7 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
     Model m;
     if (!circle_from_two(a, P[i], N[i], P[j], N[j], 2 * cfg.distance_threshold_m, m)) continue;
     if (m.r < rmin || m.r > rmax) continue;
-    const auto score = detail::msac_score(
-        sample, thr2, [&](std::size_t k, double& res) { return tester.test(m, P[k], N[k], res); });
+    const auto score = scored.score(m, tester.thr, tester.cos_angle, best_cost);
     if (score.cost < best_cost) {
       best_cost = score.cost;
       best = m;

@@ -85,8 +85,8 @@ Plane fit_plane(const Points& cloud, const PlaneConfig& cfg, std::vector<std::si
     n /= len;
     if (check_tilt && std::abs(n.dot(expected)) < cos_tilt) continue;
     const PlaneModel m{n, -n.dot(a)};
-    const auto score =
-        detail::msac_score(sample, thr2, [&](std::size_t k, double& res) { return is_inlier(m, k, res); });
+    const auto score = detail::msac_score(
+        sample, thr2, [&](std::size_t k, double& res) { return is_inlier(m, k, res); }, best_cost);
     if (score.cost < best_cost) {
       best_cost = score.cost;
       best = m;
