@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iomanip>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -130,4 +132,18 @@ TEST(BackProject, EmptyAndBadInput) {
   // A centre outside the image has no depth: invalid, not a crash.
   const Points out = back_project(blobs_of({blob_at(-50, 900)}), depth, cam, Eigen::Isometry3d::Identity());
   EXPECT_FALSE(out.valid[0]);
+}
+
+// round_px is std::lround inline: the same integer everywhere a pixel coordinate can be (halves away from
+// zero, either sign, the doubles next to the halves), and INT_MIN where lround's result is no pixel.
+TEST(BackProject, RoundPxIsLround) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-5000, 5000);
+  std::vector<double> xs = {0.0, -0.0, 0.5, -0.5, 1.5, -1.5, 2.5, -2.5, 639.5, 479.49999999999994};
+  for (double h = -20.5; h <= 20.5; h += 1.0)
+    xs.insert(xs.end(), {h, std::nextafter(h, 1e9), std::nextafter(h, -1e9)});
+  for (int i = 0; i < 100000; ++i) xs.push_back(U(rng));
+  for (double x : xs) ASSERT_EQ(gf::geometry::round_px(x), int(std::lround(x))) << std::setprecision(17) << x;
+  for (double x : {std::nan(""), 3e9, -3e9, std::numeric_limits<double>::infinity()})
+    EXPECT_EQ(gf::geometry::round_px(x), std::numeric_limits<int>::min()) << x;
 }

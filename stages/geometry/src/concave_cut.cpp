@@ -53,7 +53,7 @@ ConcaveCut concave_cut(const cv::Mat& mask, const cv::Mat& depth, const Camera& 
     const double k_px = cfg.gap_m * cam.fx / pts[at(gx, gy)].z();
     bool crease = false;
     for (const auto& d : dirs) {
-      const int k = std::max(1, int(std::lround(k_px / (s * (d[0] && d[1] ? 1.4142 : 1.0)))));
+      const int k = std::max(1, round_px(k_px / (s * (d[0] && d[1] ? 1.4142 : 1.0))));
       const int x1 = gx - k * d[0], y1 = gy - k * d[1], x2 = gx + k * d[0], y2 = gy + k * d[1];
       if (x1 < 0 || x2 < 0 || y1 < 0 || y2 < 0 || x1 >= gw || x2 >= gw || y1 >= gh || y2 >= gh) continue;
       const std::size_t i1 = at(x1, y1), i2 = at(x2, y2);

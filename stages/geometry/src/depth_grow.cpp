@@ -27,7 +27,8 @@ struct OnAxis {
   double t, e;
   Eigen::Vector3d out;  // unit radial direction
 };
-OnAxis on_axis(const Model& m, const Eigen::Vector3d& p) {
+// Inline: called per depth pixel and per wall point each step, and a call costs as much as its body.
+[[gnu::always_inline]] inline OnAxis on_axis(const Model& m, const Eigen::Vector3d& p) {
   const Eigen::Vector3d w = p - m.c;
   const double t = w.dot(m.a);
   const Eigen::Vector3d across = w - t * m.a;

@@ -67,7 +67,7 @@ template <class Grid>
 bool normal_at(const Grid& g, int u, int v, const Eigen::Vector3f& c, const NormalConfig& cfg,
                Eigen::Vector3f& n) {
   const int s = cfg.normal_step_m > 0 && g.fx() > 0
-                    ? std::clamp(int(std::lround(cfg.normal_step_m * g.fx() / c.z())), 1, 32)
+                    ? std::clamp(round_px(cfg.normal_step_m * g.fx() / c.z()), 1, 32)
                     : cfg.normal_step_px;
   const float jump = float(cfg.max_depth_jump_m);
   Eigen::Vector3f du, dv;

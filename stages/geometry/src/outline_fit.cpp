@@ -61,7 +61,7 @@ std::optional<cv::Point2d> find_limb(const View& vw, const Eigen::Vector3d& c, c
   std::vector<signed char> in(std::size_t(2 * half + 1));
   for (int j = -half; j <= half; ++j) {
     const cv::Point2d q = *p0 + 0.5 * j * dir;
-    const int iu = int(std::lround(q.x)), iv = int(std::lround(q.y));
+    const int iu = round_px(q.x), iv = round_px(q.y);
     if (!vw.inside(iu, iv)) return std::nullopt;  // the outline may lie off the image
     in[std::size_t(j + half)] = vw.mask.at<uchar>(iv, iu) != 0;
   }
@@ -84,7 +84,7 @@ std::optional<cv::Point2d> find_limb(const View& vw, const Eigen::Vector3d& c, c
   auto depth_along = [&](int from, int to, int step, int& at) -> double {
     for (int k = from; k != to; k += step) {
       const cv::Point2d q = edge + (k - 0.5) * dir;  // pixel centres either side of the edge
-      const int iu = int(std::lround(q.x)), iv = int(std::lround(q.y));
+      const int iu = round_px(q.x), iv = round_px(q.y);
       if (!vw.inside(iu, iv)) return 0;
       const float z = vw.depth.at<float>(iv, iu);
       if (std::isfinite(z) && z > 0) return at = std::abs(k), q_in = cv::Point2d(iu, iv), double(z);

@@ -23,7 +23,7 @@ struct DepthReader {
     const Eigen::Vector3d c = T_inv * p;
     if (c.z() <= 1e-6) return std::nullopt;
     const double u = cam.fx * c.x() / c.z() + cam.cx, v = cam.fy * c.y() / c.z() + cam.cy;
-    const int iu = int(std::lround(u)), iv = int(std::lround(v));
+    const int iu = round_px(u), iv = round_px(v);
     if (iu < 0 || iv < 0 || iu >= depth.cols || iv >= depth.rows) return std::nullopt;
     const float z = depth.at<float>(iv, iu);
     if (!std::isfinite(z) || z <= 0) return std::nullopt;
@@ -63,7 +63,7 @@ End beyond(const DepthReader& rd, const Eigen::Vector3d& c, const Eigen::Vector3
   const double z_c = (rd.T_inv * c).z(), footprint = z_c / rd.cam.fx;
   const auto depth_at = [&](int k) -> double {
     const cv::Point2d q = *p0 + k * dir;
-    const int iu = int(std::lround(q.x)), iv = int(std::lround(q.y));
+    const int iu = round_px(q.x), iv = round_px(q.y);
     if (iu < 0 || iv < 0 || iu >= rd.depth.cols || iv >= rd.depth.rows) return -1;  // off the image
     const float z = rd.depth.at<float>(iv, iu);
     return std::isfinite(z) && z > 0 ? z : 0;  // 0: no depth here

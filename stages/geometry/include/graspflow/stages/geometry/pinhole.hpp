@@ -3,6 +3,8 @@
 // image, the pixel mask of a blob, and a robust depth read around a pixel.
 #pragma once
 
+#include <cmath>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -17,6 +19,15 @@ namespace gf::geometry {
 // Camera-frame point of pixel (u, v) at depth z (metres along the optical axis).
 inline Eigen::Vector3d pixel_to_camera(double u, double v, double z, const Camera& cam) {
   return {(u - cam.cx) * z / cam.fx, (v - cam.cy) * z / cam.fy, z};
+}
+
+// std::lround(x) as an int (halves away from zero), inline: the libm call cost more than the rest of a
+// projection to a pixel. NaN and values outside +-2e9 give INT_MIN, a pixel off every image.
+inline int round_px(double x) {
+  if (!(std::abs(x) < 2e9)) return std::numeric_limits<int>::min();
+  const long long t = static_cast<long long>(x);  // towards zero
+  const double f = x - static_cast<double>(t);    // exact: |x| < 2^52
+  return static_cast<int>(t + (f >= 0.5) - (f <= -0.5));
 }
 
 // Pixel (u, v) of camera-frame point c, or nothing when it lies at or behind the image plane.
