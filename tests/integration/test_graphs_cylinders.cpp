@@ -900,7 +900,9 @@ TEST(FindCylinders, ExampleRedFruitWorldFindsTheCanOnly) {
 // GF_PAIR_SEED=n runs one other seed, prints every refusal and writes each scene's overlay to
 // build/accuracy/touch/.
 enum class Pair { StandingCans, LyingCans, StandingCanAndBall, LyingCanAndBall };
-static Tally touching_pairs(unsigned seed, Pair kind, bool print) {
+// With `one_height`, two standing cans are as tall as each other within 4 mm: their lids lie in one plane
+// within the fit's distance threshold.
+static Tally touching_pairs(unsigned seed, Pair kind, bool print, bool one_height = false) {
   gf::Graph g = gf::testing::load_graph("graphs/find_cylinders.json");
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> yaw(-180, 180), rad(0.025, 0.045), len(0.08, 0.16);
@@ -923,7 +925,8 @@ static Tally touching_pairs(unsigned seed, Pair kind, bool print) {
       b.shape = gf::sim::Shape::Sphere;
       b.color = {200, 30, 25};
     } else {
-      b.length = len(rng);
+      b.length =
+          one_height ? a.length + 0.004 * (2 * std::generate_canonical<double, 32>(rng) - 1) : len(rng);
       b.color = {195, 25, 20};
     }
     const Eigen::Vector3d c = (a.radius + b.radius + 0.001) * side;
@@ -962,6 +965,24 @@ TEST(FindCylinders, CansTouchingCansAndBalls) {
     EXPECT_GE(found, bounds[k].found);
     EXPECT_LE(false_pos, bounds[k].false_pos);
   }
+}
+
+// Two cans of one height standing together (lids within 4 mm: one plane to the search for flat faces),
+// 30 scenes per seed from random viewpoints. Their region's first fit is refused for flat faces (the
+// lids), the search takes both lids out as one face, and each wall alone holds less than min_inlier_ratio
+// of what the face left. Seeds 31-33: 76/106 found before side_by_side was also sought there, 78/106 after
+// (0 false either way); on MixedRedTabletops 8801-8840 1706 -> 1712 of 1765. Most of the cans still missed
+// stand behind the other, their wall hidden but for a sliver (open). GF_PAIR_SEED=n runs one other seed
+// with its refusals and overlays.
+TEST(FindCylinders, TwoCansOfOneHeightStandingTogether) {
+  if (seed_from_env("GF_PAIR_SEED", "cans of one height standing together", [](unsigned s, bool print) {
+        return touching_pairs(s, Pair::StandingCans, print, true);
+      }))
+    return;
+  const Tally t =
+      over_seeds({31u, 32u, 33u}, "cans of one height standing together",
+                 [](unsigned s, bool print) { return touching_pairs(s, Pair::StandingCans, print, true); });
+  expect_figures(t, 100, 78, 0);
 }
 
 static std::string vec_mm(const Eigen::Vector3d& v) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -1021,7 +1022,48 @@ bool refused_for_faces_or_share(const Cylinder& c) {
 // fit_cylinder after fit_one gave `out`; with `off`, the faces are sought only among the points that
 // cylinder does not explain (see fit_cylinders_in_region). A refusal's reason is out's, followed by what
 // the faces left.
-Cylinder with_faces_out(const Points& cloud, Cylinder out, const CylinderConfig& cfg, const Cylinder* off) {
+// What with_faces_out took out and left: the faces (outward normal, offset) and the fit of the rest.
+struct FacesOut {
+  std::vector<Eigen::Vector4d> faces;
+  Points rest;
+  Cylinder again;
+};
+
+// Why a fit of what a box's faces left is no cylinder, or "" (see with_faces_out).
+std::string box_remnant(const Cylinder& fit, const std::vector<Eigen::Vector4d>& faces) {
+  // What is left of a box once its faces are out is its rounded edges and corners, which a cylinder fits
+  // from inside the box: behind every face and within half a radius of tangent to two of them (not counting
+  // a face across the axis, as a standing can's lid is). A can against a box is in front of the face it
+  // touches.
+  int behind = 0, inscribed = 0;
+  for (const auto& f : faces) {
+    const double s = f.head<3>().dot(fit.center) + f.w();
+    behind += s < 0;
+    inscribed += s <= -0.5 * fit.radius_m && s >= -1.5 * fit.radius_m &&
+                 std::abs(f.head<3>().dot(fit.axis)) < std::cos(kPi / 6);
+  }
+  char buf[200];
+  // The second fit sees less of the region, and must show more of its cylinder: a band shorter than its
+  // radius, at the edge of what a box's faces left, does not fix a radius.
+  if (fit.length_m < fit.radius_m) {
+    std::snprintf(
+        buf, sizeof buf,
+        "the fit (radius %.1f mm) is %.1f mm long, shorter than its radius: too little of a cylinder",
+        1e3 * fit.radius_m, 1e3 * fit.length_m);
+    return buf;
+  }
+  if (behind == int(faces.size()) && inscribed >= 2) {
+    std::snprintf(buf, sizeof buf,
+                  "the fit (radius %.1f mm) lies inside the faces, within half a radius of tangent to %d of "
+                  "them: a box's rounded edge or corner, not a cylinder",
+                  1e3 * fit.radius_m, inscribed);
+    return buf;
+  }
+  return "";
+}
+
+Cylinder with_faces_out(const Points& cloud, Cylinder out, const CylinderConfig& cfg, const Cylinder* off,
+                        FacesOut* left = nullptr) {
   if (cfg.max_faces <= 0 || !refused_for_faces_or_share(out)) return out;
   // Refused for flat faces, a low share or its radius: the region may hold a cylinder and the faces of a box
   // of its colour (a can against a red box). Take out up to max_faces planes whose normals do not turn across
@@ -1078,42 +1120,36 @@ Cylinder with_faces_out(const Points& cloud, Cylinder out, const CylinderConfig&
     Cylinder from_first = fit_one(rest, cfg, &first);
     if (from_first.valid) again = std::move(from_first);
   }
+  if (left) *left = {faces, rest, again};
   if (!again.valid) {
     out.reason += taken + again.reason;
     return out;
   }
-  // What is left of a box once its faces are out is its rounded edges and corners, which a cylinder fits
-  // from inside the box: behind every face and within half a radius of tangent to two of them (not counting
-  // a face across the axis, as a standing can's lid is). A can against a box is in front of the face it
-  // touches.
-  int behind = 0, inscribed = 0;
-  for (const auto& f : faces) {
-    const double s = f.head<3>().dot(again.center) + f.w();
-    behind += s < 0;
-    inscribed += s <= -0.5 * again.radius_m && s >= -1.5 * again.radius_m &&
-                 std::abs(f.head<3>().dot(again.axis)) < std::cos(kPi / 6);
-  }
-  // The second fit sees less of the region, and must show more of its cylinder: a band shorter than its
-  // radius, at the edge of what a box's faces left, does not fix a radius.
-  if (again.length_m < again.radius_m) {
-    char buf[160];
-    std::snprintf(
-        buf, sizeof buf,
-        "the fit (radius %.1f mm) is %.1f mm long, shorter than its radius: too little of a cylinder",
-        1e3 * again.radius_m, 1e3 * again.length_m);
-    out.reason += taken + buf;
-    return out;
-  }
-  if (behind == n && inscribed >= 2) {
-    char buf[200];
-    std::snprintf(buf, sizeof buf,
-                  "the fit (radius %.1f mm) lies inside the faces, within half a radius of tangent to %d of "
-                  "them: a box's rounded edge or corner, not a cylinder",
-                  1e3 * again.radius_m, inscribed);
-    out.reason += taken + buf;
+  if (const std::string why = box_remnant(again, faces); !why.empty()) {
+    out.reason += taken + why;
     return out;
   }
   return again;
+}
+
+// Two cylinders side by side in `cloud`, each holding less than min_inlier_ratio of it: `first`, a fit
+// refused for its share alone (it passed the shape tests), is taken as it is and what it leaves is fitted;
+// if that holds, and what this second fit leaves holds too (the first, fitted again on its own points: a
+// box's corner that passed the shape tests beside a can does not, fitted alone it is flat faces), and the
+// two together explain min_inlier_ratio of the cloud, both are cylinders.
+std::optional<std::pair<Cylinder, Cylinder>> side_by_side(const Points& cloud, Cylinder first,
+                                                          const CylinderConfig& cfg,
+                                                          double min_second_share) {
+  first.valid = true;
+  Cylinder second = fit_second_cylinder(cloud, first, cfg, min_second_share);
+  if (!second.valid) return std::nullopt;
+  Cylinder back = fit_second_cylinder(cloud, second, cfg, min_second_share);
+  if (!back.valid) return std::nullopt;
+  const double n = double(std::max<std::size_t>(cloud.xyz.size(), 1));
+  const double joint =
+      (back.inlier_ratio * double(back.candidates) + second.inlier_ratio * double(second.candidates)) / n;
+  if (joint < cfg.min_inlier_ratio) return std::nullopt;
+  return std::pair{back, second};
 }
 
 }  // namespace
@@ -1153,7 +1189,8 @@ Cylinder fit_second_cylinder(const Points& cloud, const Cylinder& first, const C
 std::pair<Cylinder, Cylinder> fit_cylinders_in_region(const Points& cloud, const CylinderConfig& cfg,
                                                       double min_second_share) {
   const Cylinder plain = fit_one(cloud, cfg);
-  Cylinder first = with_faces_out(cloud, plain, cfg, nullptr);
+  FacesOut left;
+  Cylinder first = with_faces_out(cloud, plain, cfg, nullptr, &left);
   if (first.valid) return {first, fit_second_cylinder(cloud, first, cfg, min_second_share)};
   Cylinder none;
   none.candidates = int(cloud.xyz.size());
@@ -1170,24 +1207,19 @@ std::pair<Cylinder, Cylinder> fit_cylinders_in_region(const Points& cloud, const
       first.reason += "; faces sought off that fit: " + dug.reason.substr(plain.reason.size() + 2);
     return {first, none};
   };
-  // Refused for its share alone (it passed the shape tests): two cans side by side may each hold less
-  // than min_inlier_ratio of their region. What the first leaves is fitted; if that holds, and what this
-  // second fit leaves holds too (the first, fitted again on its own points), and the two together explain
-  // min_inlier_ratio of the region, both are cylinders.
-  if (!refused_for_share(first)) return {first, none};
-  Cylinder model = first;
-  model.valid = true;
-  Cylinder second = fit_second_cylinder(cloud, model, cfg, min_second_share);
-  if (!second.valid) return faces_off_the_fit();
-  // Each must be what the other leaves: fitted on the points the second leaves, the first must hold (a
-  // box's corner that passed the shape tests beside a can does not: fitted alone it is flat faces).
-  Cylinder back = fit_second_cylinder(cloud, second, cfg, min_second_share);
-  if (!back.valid) return faces_off_the_fit();
-  const double n = double(std::max<std::size_t>(cloud.xyz.size(), 1));
-  const double joint =
-      (back.inlier_ratio * double(back.candidates) + second.inlier_ratio * double(second.candidates)) / n;
-  if (joint < cfg.min_inlier_ratio) return faces_off_the_fit();
-  return {back, second};
+  // Refused for its share alone: two cans side by side (see side_by_side).
+  if (refused_for_share(first)) {
+    if (auto pair = side_by_side(cloud, first, cfg, min_second_share)) return *pair;
+    return faces_off_the_fit();
+  }
+  // Refused for flat faces, and what the faces left for its share alone: two cans side by side again,
+  // whose lids the search took out as one face (two cans of one height standing together). Each must also
+  // pass the test the fit of what the faces left passes (not a box's remnant).
+  if (refused_for_share(left.again))
+    if (auto pair = side_by_side(left.rest, left.again, cfg, min_second_share);
+        pair && box_remnant(pair->first, left.faces).empty() && box_remnant(pair->second, left.faces).empty())
+      return *pair;
+  return {first, none};
 }
 
 }  // namespace gf::geometry

@@ -148,8 +148,11 @@ Cylinder fit_second_cylinder(const Points& cloud, const Cylinder& first, const C
 // what they leave is fitted: the search for faces ends at the first plane whose normals turn, and that may
 // be the cylinder's own tangent strip while a box's second and third faces are each smaller than it (a mug
 // behind a red brick). This comes last because a standing can's lid is a face too; when it is refused as
-// well, the first's reason goes on with what it left ("; faces sought off that fit: ..."). The second is
-// valid = false with the reason when there is none.
+// well, the first's reason goes on with what it left ("; faces sought off that fit: ..."). When the first
+// is refused for flat faces and the fit of what its faces left for its share alone, the same pair is
+// sought in what the faces left (two cans of one height standing together: the search took both lids out
+// as one face), each of the two tested as that fit is (not a box's rounded edge, not shorter than its
+// radius). The second is valid = false with the reason when there is none.
 std::pair<Cylinder, Cylinder> fit_cylinders_in_region(const Points& cloud, const CylinderConfig& cfg = {},
                                                       double min_second_share = 0.2);
 
