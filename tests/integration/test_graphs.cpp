@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <random>
 
 #include "scenes.hpp"
 
@@ -222,4 +223,109 @@ TEST(ShippedGraphs, SideForwardTakesTheTargetNotTheCylinderBehindIt) {
   const auto& cyl = out.output("cylinder").get<gf::Cylinder>();
   EXPECT_TRUE(cyl.valid) << cyl.reason;
   EXPECT_NEAR(cyl.radius_m, 0.04, 0.006);
+}
+
+namespace {
+// What top_grasp.json makes of a red object that is no cylinder, lying alone on the floor under the
+// camera (0.8-1.5 m above it, up to 0.1 m aside): fruit (an ellipsoid 2.3-3.6 radii long, 25-45 mm
+// across) or a box of a can's size (80-220 x 40-90 x 40-90 mm). How many of n random scenes of each get a
+// top grasp planned.
+std::pair<int, int> top_grasps_on_non_cylinders(int n, unsigned seed) {
+  gf::Graph g = gf::testing::load_graph("graphs/top_grasp.json");
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(0, 1);
+  int fruit = 0, boxes = 0;
+  for (int i = 0; i < 2 * n; ++i) {
+    gf::sim::Object o;
+    o.id = "thing";
+    o.color = {int(175 + 40 * U(rng)), int(15 + 25 * U(rng)), int(15 + 20 * U(rng))};
+    o.yaw_deg = 360 * U(rng);
+    const bool is_fruit = i < n;
+    if (is_fruit) {
+      o.shape = gf::sim::Shape::Ellipsoid;
+      o.radius = 0.025 + 0.02 * U(rng);
+      o.length = o.radius * (2.3 + 1.3 * U(rng));
+      o.standing = false;
+      o.position = {0, 0, o.radius};
+    } else {
+      o.shape = gf::sim::Shape::Box;
+      o.size = {0.08 + 0.14 * U(rng), 0.04 + 0.05 * U(rng), 0.04 + 0.05 * U(rng)};
+      o.position = {0, 0, o.size.z() / 2};
+    }
+    gf::sim::World w;
+    w.objects = {o};
+    gf::sim::Simulator sim(w, 300 + unsigned(i));
+    const double h = 0.8 + 0.7 * U(rng), a = 2 * 3.14159265358979 * U(rng), off = 0.1 * U(rng);
+    const Eigen::Vector3d eye(off * std::cos(a), off * std::sin(a), h);
+    const gf::sim::Frame f = sim.render(gf::testing::look_down(eye, 360 * U(rng)), 1'000'000'000);
+    const gf::Frame out = g.run(gf::testing::graph_inputs(f, sim.camera()), f.rgb_ts_ns);
+    if (out.output("grasp").get<gf::Grasp>().mode != gf::Grasp::None) (is_fruit ? fruit : boxes) += 1;
+  }
+  return {fruit, boxes};
+}
+}  // namespace
+
+// Nothing but a cylinder gets a top grasp: 60 lying fruit and 60 boxes, none (measured: the fruit is
+// mostly classified standing, round enough from above, and has no shelf edge; the boxes are flat faces).
+TEST(ShippedGraphs, TopGraspPlansNoGraspOnFruitOrBoxes) {
+  const auto [fruit, boxes] = top_grasps_on_non_cylinders(60, 9);
+  std::printf("top grasps planned: %d of 60 fruit, %d of 60 boxes\n", fruit, boxes);
+  EXPECT_EQ(fruit, 0);
+  EXPECT_EQ(boxes, 0);
+}
+
+namespace {
+// side_forward.json at object height (the drone rolled, 0.35-0.8 m in front of the object, up to 5 cm
+// aside) on a red thing that is no cylinder, standing alone on the shelf: fruit 1.4-3.2 radii tall or a box
+// 4-9 cm wide, 8-16 cm tall. How many of n of each give the fit the mission grasps: a valid cylinder
+// within the planner's radius tolerance of 0.04 m.
+std::pair<int, int> forward_fits_on_non_cylinders(int n, unsigned seed) {
+  gf::Graph g = gf::testing::load_graph("graphs/side_forward.json");
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(0, 1);
+  int fruit = 0, boxes = 0;
+  for (int i = 0; i < 2 * n; ++i) {
+    gf::sim::World w;
+    w.shelves = {gf::testing::shelf(2.0, 0, 0)};
+    const double base = w.shelves[0].size.z(), x = 2.0 - w.shelves[0].size.x() / 2 + 0.05 + 0.09 * U(rng);
+    gf::sim::Object o;
+    o.id = "thing";
+    o.color = {int(175 + 40 * U(rng)), int(15 + 25 * U(rng)), int(15 + 20 * U(rng))};
+    o.yaw_deg = 360 * U(rng);
+    const bool is_fruit = i < n;
+    if (is_fruit) {
+      o.shape = gf::sim::Shape::Ellipsoid;
+      o.radius = 0.025 + 0.02 * U(rng);
+      o.standing = true;
+      o.length = o.radius * (1.4 + 1.8 * U(rng));
+      o.position = {x, 0, base + o.length / 2};
+    } else {
+      o.shape = gf::sim::Shape::Box;
+      o.size = Eigen::Vector3d(0.04 + 0.05 * U(rng), 0.04 + 0.05 * U(rng), 0.08 + 0.08 * U(rng));
+      o.position = {x, 0, base + o.size.z() / 2};
+    }
+    w.objects = {o};
+    gf::sim::Simulator sim(w, 500 + unsigned(i));
+    const Eigen::Isometry3d T =
+        looking_along_x({x - 0.35 - 0.45 * U(rng), 0.1 * U(rng) - 0.05, o.position.z()});
+    const gf::sim::Frame f = sim.render(T, 1'000'000'000);
+    auto in = gf::testing::graph_inputs(f, sim.camera());
+    in["pose"] = gf::Packet::make(gf::Pose{T}, f.rgb_ts_ns);
+    in["target"] = gf::Packet::make(gf::WorldPoint{o.position, true, 1, ""}, f.rgb_ts_ns);
+    const gf::Frame out = g.run(in, f.rgb_ts_ns);
+    const auto& c = out.output("cylinder").get<gf::Cylinder>();
+    if (c.valid && std::abs(c.radius_m - 0.04) <= 0.01) (is_fruit ? fruit : boxes) += 1;
+  }
+  return {fruit, boxes};
+}
+}  // namespace
+
+// The mission grasps a standing object only on the forward view's cylinder fit (side_grasp.json from above
+// falls back on the cap or the centroid, which a ball, an apple or a box's top give as well): 60 standing
+// fruit and 60 boxes, no fit it would grasp.
+TEST(ShippedGraphs, SideForwardFitsNoCylinderOnFruitOrBoxes) {
+  const auto [fruit, boxes] = forward_fits_on_non_cylinders(60, 11);
+  std::printf("forward fits: %d of 60 fruit, %d of 60 boxes\n", fruit, boxes);
+  EXPECT_EQ(fruit, 0);
+  EXPECT_EQ(boxes, 0);
 }
