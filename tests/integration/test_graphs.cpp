@@ -226,34 +226,41 @@ TEST(ShippedGraphs, SideForwardTakesTheTargetNotTheCylinderBehindIt) {
 }
 
 namespace {
-// What top_grasp.json makes of a red object that is no cylinder, lying alone on the floor under the
-// camera (0.8-1.5 m above it, up to 0.1 m aside): fruit (an ellipsoid 2.3-3.6 radii long, 25-45 mm
-// across) or a box of a can's size (80-220 x 40-90 x 40-90 mm). How many of n random scenes of each get a
-// top grasp planned.
+// A red thing that is no cylinder, resting at (x, 0) on a support top at height `base`: fruit (an
+// ellipsoid 25-45 mm across; lying 2.3-3.6 radii long, or standing 1.4-3.2 radii tall) or a box of a can's
+// size (lying 80-220 x 40-90 x 40-90 mm; standing 40-90 x 40-90 x 80-160 mm), at any yaw.
+gf::sim::Object non_cylinder(std::mt19937& rng, bool fruit, bool standing, double x, double base) {
+  std::uniform_real_distribution<double> U(0, 1);
+  gf::sim::Object o;
+  o.id = "thing";
+  o.color = {int(175 + 40 * U(rng)), int(15 + 25 * U(rng)), int(15 + 20 * U(rng))};
+  o.yaw_deg = 360 * U(rng);
+  if (fruit) {
+    o.shape = gf::sim::Shape::Ellipsoid;
+    o.radius = 0.025 + 0.02 * U(rng);
+    o.standing = standing;
+    o.length = o.radius * (standing ? 1.4 + 1.8 * U(rng) : 2.3 + 1.3 * U(rng));
+    o.position = {x, 0, base + (standing ? o.length / 2 : o.radius)};
+  } else {
+    o.shape = gf::sim::Shape::Box;
+    const Eigen::Vector3d across(0.04 + 0.05 * U(rng), 0.04 + 0.05 * U(rng), 0.08 + 0.08 * U(rng));
+    o.size = standing ? across : Eigen::Vector3d(across.z() + 0.06 * U(rng), across.x(), across.y());
+    o.position = {x, 0, base + o.size.z() / 2};
+  }
+  return o;
+}
+
+// What top_grasp.json makes of non_cylinder()s lying alone on the floor under the camera (0.8-1.5 m above,
+// up to 0.1 m aside): how many of n fruit and of n boxes get a top grasp planned.
 std::pair<int, int> top_grasps_on_non_cylinders(int n, unsigned seed) {
   gf::Graph g = gf::testing::load_graph("graphs/top_grasp.json");
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> U(0, 1);
   int fruit = 0, boxes = 0;
   for (int i = 0; i < 2 * n; ++i) {
-    gf::sim::Object o;
-    o.id = "thing";
-    o.color = {int(175 + 40 * U(rng)), int(15 + 25 * U(rng)), int(15 + 20 * U(rng))};
-    o.yaw_deg = 360 * U(rng);
     const bool is_fruit = i < n;
-    if (is_fruit) {
-      o.shape = gf::sim::Shape::Ellipsoid;
-      o.radius = 0.025 + 0.02 * U(rng);
-      o.length = o.radius * (2.3 + 1.3 * U(rng));
-      o.standing = false;
-      o.position = {0, 0, o.radius};
-    } else {
-      o.shape = gf::sim::Shape::Box;
-      o.size = {0.08 + 0.14 * U(rng), 0.04 + 0.05 * U(rng), 0.04 + 0.05 * U(rng)};
-      o.position = {0, 0, o.size.z() / 2};
-    }
     gf::sim::World w;
-    w.objects = {o};
+    w.objects = {non_cylinder(rng, is_fruit, false, 0, 0)};
     gf::sim::Simulator sim(w, 300 + unsigned(i));
     const double h = 0.8 + 0.7 * U(rng), a = 2 * 3.14159265358979 * U(rng), off = 0.1 * U(rng);
     const Eigen::Vector3d eye(off * std::cos(a), off * std::sin(a), h);
@@ -275,35 +282,20 @@ TEST(ShippedGraphs, TopGraspPlansNoGraspOnFruitOrBoxes) {
 }
 
 namespace {
-// side_forward.json at object height (the drone rolled, 0.35-0.8 m in front of the object, up to 5 cm
-// aside) on a red thing that is no cylinder, standing alone on the shelf: fruit 1.4-3.2 radii tall or a box
-// 4-9 cm wide, 8-16 cm tall. How many of n of each give the fit the mission grasps: a valid cylinder
-// within the planner's radius tolerance of 0.04 m.
+// side_forward.json at object height (the drone rolled, 0.35-0.8 m in front, up to 5 cm aside) on
+// non_cylinder()s standing alone on a shelf, 5-14 cm from its edge: how many of n fruit and of n boxes give
+// the fit the mission grasps, a valid cylinder within the planner's radius tolerance of 0.04 m.
 std::pair<int, int> forward_fits_on_non_cylinders(int n, unsigned seed) {
   gf::Graph g = gf::testing::load_graph("graphs/side_forward.json");
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> U(0, 1);
   int fruit = 0, boxes = 0;
   for (int i = 0; i < 2 * n; ++i) {
+    const bool is_fruit = i < n;
     gf::sim::World w;
     w.shelves = {gf::testing::shelf(2.0, 0, 0)};
-    const double base = w.shelves[0].size.z(), x = 2.0 - w.shelves[0].size.x() / 2 + 0.05 + 0.09 * U(rng);
-    gf::sim::Object o;
-    o.id = "thing";
-    o.color = {int(175 + 40 * U(rng)), int(15 + 25 * U(rng)), int(15 + 20 * U(rng))};
-    o.yaw_deg = 360 * U(rng);
-    const bool is_fruit = i < n;
-    if (is_fruit) {
-      o.shape = gf::sim::Shape::Ellipsoid;
-      o.radius = 0.025 + 0.02 * U(rng);
-      o.standing = true;
-      o.length = o.radius * (1.4 + 1.8 * U(rng));
-      o.position = {x, 0, base + o.length / 2};
-    } else {
-      o.shape = gf::sim::Shape::Box;
-      o.size = Eigen::Vector3d(0.04 + 0.05 * U(rng), 0.04 + 0.05 * U(rng), 0.08 + 0.08 * U(rng));
-      o.position = {x, 0, base + o.size.z() / 2};
-    }
+    const double x = 2.0 - w.shelves[0].size.x() / 2 + 0.05 + 0.09 * U(rng);
+    const gf::sim::Object o = non_cylinder(rng, is_fruit, true, x, w.shelves[0].size.z());
     w.objects = {o};
     gf::sim::Simulator sim(w, 500 + unsigned(i));
     const Eigen::Isometry3d T =
