@@ -270,6 +270,50 @@ TEST(FindCylinders, StreamTumFolderDepthInMillimetres) {
     }
 }
 
+// graphs/find_cylinders_overlay.json (find_cylinders.json as a subgraph, and overlay_sink) through
+// `graspflow run --stream REC --out DIR` on a real frame: the same cylinders and refusals as
+// find_cylinders.json, and one picture per frame in DIR/draw/, of the colour image's size, that differs from
+// the colour image where the fit and the reasons are drawn, and only there (under a tenth of it).
+TEST(FindCylinders, OverlayGraphDrawsEachFrame) {
+  const fs::path rec = fs::path(GF_TEST_DATA) / "ycbv_0050_soup";
+  auto run = [&](const char* graph, const fs::path& out) {
+    fs::remove_all(out);
+    int status = 0;
+    const std::string log = run_command(std::string(GF_BINARY_DIR "/bin/graspflow run --plugin-path ") +
+                                            GF_BINARY_DIR "/plugins " GF_SOURCE_DIR "/graphs/" + graph +
+                                            " --stream " + rec.string() + " --out " + out.string(),
+                                        status);
+    EXPECT_EQ(status, 0) << log;
+    std::ifstream f(out / "outputs.jsonl");
+    std::string line;
+    std::getline(f, line);
+    return nlohmann::json::parse(line)["outputs"];
+  };
+  const fs::path tmp = fs::path(GF_BINARY_DIR) / "tmp";
+  const auto plain = run("find_cylinders.json", tmp / "overlay_graph_plain");
+  const auto drawn = run("find_cylinders_overlay.json", tmp / "overlay_graph_drawn");
+  EXPECT_EQ(drawn["cylinders"], plain["cylinders"]);
+  EXPECT_EQ(drawn["rejected"], plain["rejected"]);
+  ASSERT_EQ(plain["cylinders"].size(), 1u);  // the soup can
+  std::vector<fs::path> pngs;
+  for (const auto& e : fs::directory_iterator(tmp / "overlay_graph_drawn" / "draw"))
+    if (e.path().extension() == ".png") pngs.push_back(e.path());
+  ASSERT_EQ(pngs.size(), 1u);
+  const gf::io::TumSequence seq = gf::io::open_tum(rec.string());
+  const auto rgb = gf::io::load_tum_rgb(seq, 0);
+  ASSERT_TRUE(rgb.ok()) << rgb.message;
+  cv::Mat png = cv::imread(pngs[0].string(), cv::IMREAD_COLOR), want;
+  ASSERT_FALSE(png.empty()) << pngs[0];
+  EXPECT_EQ(png.size(), rgb.mat.size());
+  cv::cvtColor(rgb.mat, want, cv::COLOR_RGB2BGR);
+  cv::Mat diff;
+  cv::absdiff(png, want, diff);
+  cv::cvtColor(diff, diff, cv::COLOR_BGR2GRAY);
+  const int drawn_px = cv::countNonZero(diff > 40);
+  EXPECT_GT(drawn_px, 200) << "nothing drawn";
+  EXPECT_LT(drawn_px, diff.total() / 10) << "the picture is not the colour image drawn on";
+}
+
 // Real frames in tests/data (README.txt and LICENSE.txt beside each: YCB-Video and two grasping projects'
 // examples, MIT), through graphs/find_cylinders.json as `graspflow run --stream` would: Asus Xtion and
 // RealSense cameras, oblique views of tabletop clutter with red cans, mugs, boxes, a drill, a bowl.
