@@ -250,15 +250,24 @@ gf::sim::Object non_cylinder(std::mt19937& rng, bool fruit, bool standing, doubl
   return o;
 }
 
+// Of n fruit then n boxes (scene i < n is fruit), how many `grasped(rng, is_fruit, i)` says get a grasp.
+template <class Scene>
+std::pair<int, int> count_over_non_cylinders(int n, unsigned seed, Scene grasped) {
+  std::mt19937 rng(seed);
+  int fruit = 0, boxes = 0;
+  for (int i = 0; i < 2 * n; ++i) {
+    const bool is_fruit = i < n;
+    if (grasped(rng, is_fruit, i)) (is_fruit ? fruit : boxes) += 1;
+  }
+  return {fruit, boxes};
+}
+
 // What top_grasp.json makes of non_cylinder()s lying alone on the floor under the camera (0.8-1.5 m above,
 // up to 0.1 m aside): how many of n fruit and of n boxes get a top grasp planned.
 std::pair<int, int> top_grasps_on_non_cylinders(int n, unsigned seed) {
   gf::Graph g = gf::testing::load_graph("graphs/top_grasp.json");
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> U(0, 1);
-  int fruit = 0, boxes = 0;
-  for (int i = 0; i < 2 * n; ++i) {
-    const bool is_fruit = i < n;
+  return count_over_non_cylinders(n, seed, [&](std::mt19937& rng, bool is_fruit, int i) {
+    std::uniform_real_distribution<double> U(0, 1);
     gf::sim::World w;
     w.objects = {non_cylinder(rng, is_fruit, false, 0, 0)};
     gf::sim::Simulator sim(w, 300 + unsigned(i));
@@ -266,9 +275,8 @@ std::pair<int, int> top_grasps_on_non_cylinders(int n, unsigned seed) {
     const Eigen::Vector3d eye(off * std::cos(a), off * std::sin(a), h);
     const gf::sim::Frame f = sim.render(gf::testing::look_down(eye, 360 * U(rng)), 1'000'000'000);
     const gf::Frame out = g.run(gf::testing::graph_inputs(f, sim.camera()), f.rgb_ts_ns);
-    if (out.output("grasp").get<gf::Grasp>().mode != gf::Grasp::None) (is_fruit ? fruit : boxes) += 1;
-  }
-  return {fruit, boxes};
+    return out.output("grasp").get<gf::Grasp>().mode != gf::Grasp::None;
+  });
 }
 }  // namespace
 
@@ -287,11 +295,8 @@ namespace {
 // the fit the mission grasps, a valid cylinder within the planner's radius tolerance of 0.04 m.
 std::pair<int, int> forward_fits_on_non_cylinders(int n, unsigned seed) {
   gf::Graph g = gf::testing::load_graph("graphs/side_forward.json");
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> U(0, 1);
-  int fruit = 0, boxes = 0;
-  for (int i = 0; i < 2 * n; ++i) {
-    const bool is_fruit = i < n;
+  return count_over_non_cylinders(n, seed, [&](std::mt19937& rng, bool is_fruit, int i) {
+    std::uniform_real_distribution<double> U(0, 1);
     gf::sim::World w;
     w.shelves = {gf::testing::shelf(2.0, 0, 0)};
     const double x = 2.0 - w.shelves[0].size.x() / 2 + 0.05 + 0.09 * U(rng);
@@ -306,9 +311,8 @@ std::pair<int, int> forward_fits_on_non_cylinders(int n, unsigned seed) {
     in["target"] = gf::Packet::make(gf::WorldPoint{o.position, true, 1, ""}, f.rgb_ts_ns);
     const gf::Frame out = g.run(in, f.rgb_ts_ns);
     const auto& c = out.output("cylinder").get<gf::Cylinder>();
-    if (c.valid && std::abs(c.radius_m - 0.04) <= 0.01) (is_fruit ? fruit : boxes) += 1;
-  }
-  return {fruit, boxes};
+    return c.valid && std::abs(c.radius_m - 0.04) <= 0.01;
+  });
 }
 }  // namespace
 

@@ -605,7 +605,7 @@ Cylinder fit_one(const Points& cloud, const CylinderConfig& cfg, const Model* st
     for (int i = 0; i < cfg.score_points; ++i) sample.push_back(rng.below(P.size()));
   }
 
-  const SoaSample scored(P, N, sample);
+  const SoaSample scored(P, N, start ? std::vector<std::size_t>() : sample);  // `start`: no hypotheses
   // RANSAC (MSAC score) with adaptive stop.
   Model best;
   double best_cost = std::numeric_limits<double>::infinity();
