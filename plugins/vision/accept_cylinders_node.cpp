@@ -30,11 +30,14 @@ class AcceptCylindersNode final : public Stage {
     c.param_bool(
         "refuse_on_verdict", true,
         "a verdict that is not ok refuses the candidate (else it only prefixes a refused fit's reason)");
+    c.param_double("max_ellipse_rms_px", 0, 0, 100, "px",
+                   "> 0: a valid fit whose blob's outline is an ellipse within this (rms) is refused (a ball "
+                   "or a fruit seen whole)");
     return c;
   }
   explicit AcceptCylindersNode(const Params& p)
       : cfg_{p.get_double("same_axis_deg"), p.get_double("same_line_m"), p.get_double("same_radius_m"),
-             p.get_bool("refuse_on_verdict")} {}
+             p.get_bool("refuse_on_verdict"), p.get_double("max_ellipse_rms_px")} {}
   void process(Context& ctx) override {
     const auto& cyl = ctx.input<PacketList>(kCylinders);
     std::vector<CandidateVerdict> verdicts;

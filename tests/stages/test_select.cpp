@@ -2,8 +2,15 @@
 // lost, fits that bar a candidate, duplicates, bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
 #include <stdexcept>
 
+#include <opencv2/imgproc.hpp>
+
+#include "graspflow/stages/vision/contour_tools.hpp"
 #include "graspflow/stages/vision/select.hpp"
 
 using namespace gf;
@@ -36,7 +43,99 @@ Cylinder fit(double r, double ratio, double arc, bool valid = true) {
   return c;
 }
 
+// The outline of a filled region drawn by `draw` into a 640 x 480 image.
+template <class Draw>
+std::vector<cv::Point> outline_of(Draw draw) {
+  cv::Mat m = cv::Mat::zeros(480, 640, CV_8UC1);
+  draw(m);
+  return outer_contour(m);
+}
+
+// A whole ellipse of semi-axes a, b (px) at angle `deg`, centred at `c` (sub-pixel: cv::ellipse's shift).
+std::vector<cv::Point> ellipse_outline(cv::Point2d c, double a, double b, double deg) {
+  return outline_of([&](cv::Mat& m) {
+    constexpr int kShift = 4, kOne = 1 << kShift;
+    cv::ellipse(m, cv::Point(int(c.x * kOne), int(c.y * kOne)), cv::Size(int(a * kOne), int(b * kOne)), deg,
+                0, 360, 255, cv::FILLED, cv::LINE_8, kShift);
+  });
+}
+
+// A cylinder of radius r and length len (px) seen at `tilt_deg` from its axis (orthographic): the convex
+// hull of its two end ellipses (semi-axes r and r cos(tilt)), whose centres lie len sin(tilt) apart along
+// the ellipses' minor axis; the image axis at `deg`.
+std::vector<cv::Point> cylinder_outline(cv::Point2d c, double r, double len, double tilt_deg, double deg) {
+  const double t = tilt_deg * CV_PI / 180, th = deg * CV_PI / 180;
+  const cv::Point2d major(std::cos(th), std::sin(th)), minor(-std::sin(th), std::cos(th));
+  std::vector<cv::Point> pts;
+  for (int end : {-1, 1})
+    for (int k = 0; k < 720; ++k) {
+      const double phi = 2 * CV_PI * k / 720;
+      const cv::Point2d q = c + end * 0.5 * len * std::sin(t) * minor + r * std::cos(phi) * major +
+                            r * std::cos(t) * std::sin(phi) * minor;
+      pts.push_back(cv::Point(int(std::lround(q.x * 16)), int(std::lround(q.y * 16))));
+    }
+  std::vector<cv::Point> hull;
+  cv::convexHull(pts, hull);
+  return outline_of([&](cv::Mat& m) { cv::fillConvexPoly(m, hull, 255, cv::LINE_8, 4); });
+}
+
 }  // namespace
+
+// ellipse_rms_px over generated outlines: whole ellipses (semi-axes 8-60 px, aspect 0.3-1, 150 px or
+// more, any angle, sub-pixel centre), 95 % within find_cylinders' max_ellipse_rms_px (0.33 px), the rest
+// within 0.4 (the thinnest and smallest, where the pixel grid weighs most); cylinders seen 25 deg or more
+// from their axis (radius 12-60 px, so 400 px or more; length 1-6 radii: a tuna tin to a tall can), every
+// one 0.04 px or more beyond it. Measured: ellipses 95 % 0.30, max 0.36; cylinders min 0.39 (a squat tin
+// seen 26 deg from its axis, 0.42 radii of wall showing), 5 % 1.2.
+TEST(EllipseRms, EllipsesFitCylinderOutlinesDoNot) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(0, 1);
+  std::vector<double> ell, cyl;
+  for (int i = 0; i < 2000; ++i) {
+    const cv::Point2d c(320 + U(rng), 240 + U(rng));
+    const double a = 8 + 52 * U(rng), b = std::max(48 / a, a * (0.3 + 0.7 * U(rng)));
+    ell.push_back(ellipse_rms_px(ellipse_outline(c, a, b, 180 * U(rng))));
+    const double r = 12 + 48 * U(rng), len = r * (1 + 5 * U(rng)), tilt = 25 + 65 * U(rng);
+    cyl.push_back(ellipse_rms_px(cylinder_outline(c, r, len, tilt, 180 * U(rng))));
+  }
+  std::sort(ell.begin(), ell.end());
+  std::sort(cyl.begin(), cyl.end());
+  const double ell95 = ell[ell.size() * 95 / 100], cyl5 = cyl[cyl.size() * 5 / 100];
+  std::printf("ellipses: 95 %% %.3f px, max %.3f; cylinders: min %.3f px, 5 %% %.3f\n", ell95, ell.back(),
+              cyl.front(), cyl5);
+  constexpr double kThreshold = 0.33;
+  EXPECT_LT(ell95, kThreshold);
+  EXPECT_LT(ell.back(), 0.4);
+  EXPECT_GE(cyl.front(), kThreshold + 0.04);
+  EXPECT_TRUE(std::isinf(ellipse_rms_px({{1, 1}, {2, 2}, {3, 3}})));
+}
+
+// accept_cylinders with max_ellipse_rms_px: a valid fit on a blob whose outline is a whole ellipse is
+// refused with the measured figure; on a cylinder's outline, and with the test off, it is kept.
+TEST(AcceptCylinders, AFitOnAnEllipticOutlineIsABallOrAFruit) {
+  Blobs b = three();
+  b.items.resize(2);
+  b.items[0].contour = ellipse_outline({300.3, 200.6}, 30, 22, 35);
+  b.items[1].contour = cylinder_outline({100.2, 300.4}, 20, 60, 60, 80);
+  Cylinder f = fit(0.03, 0.9, 120), g = fit(0.03, 0.9, 120);
+  f.center = {0, 0, 0};
+  g.center = {0.5, 0, 0};
+  const std::vector<CandidateFit> fits{{&f, ""}, {&g, ""}};
+  AcceptConfig cfg;
+  cfg.max_ellipse_rms_px = 0.33;
+  const Acceptance x = accept_cylinders(b, fits, {}, cfg);
+  EXPECT_EQ(x.accepted, (std::vector<int>{1}));
+  ASSERT_EQ(x.rejected.items.size(), 1u);
+  EXPECT_EQ(x.rejected.items[0].index, 0);
+  const double e = ellipse_rms_px(b.items[0].contour);
+  char want[220];
+  std::snprintf(want, sizeof want,
+                "its outline is an ellipse within %.2f px rms <= max_ellipse_rms_px 0.33 (a cylinder's has "
+                "straight sides): a ball or a fruit seen whole, not a cylinder",
+                e);
+  EXPECT_EQ(x.rejected.items[0].reason, want);
+  EXPECT_EQ(accept_cylinders(b, fits, {}).accepted, (std::vector<int>{0, 1}));  // off by default
+}
 
 TEST(Select, Largest) {
   const Selection s = select_candidate(three(), {}, {});

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Dense>
 #include <opencv2/imgproc.hpp>
@@ -97,6 +98,26 @@ CircleFit fit_circle(const std::vector<cv::Point>& points) {
   for (int i = 1; i < n; ++i) gap = std::max(gap, angles[i] - angles[i - 1]);
   f.span_rad = 2 * M_PI - gap;
   return f;
+}
+
+double ellipse_rms_px(const std::vector<cv::Point>& contour) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  if (contour.size() < 6) return kInf;
+  const cv::RotatedRect e = cv::fitEllipseDirect(contour);
+  const double a = 0.5 * e.size.width, b = 0.5 * e.size.height;
+  if (!(a > 0.5 && b > 0.5) || !std::isfinite(e.center.x) || !std::isfinite(e.center.y)) return kInf;
+  const double th = e.angle * CV_PI / 180, c = std::cos(th), s = std::sin(th);
+  double sum = 0;
+  for (const cv::Point& p : contour) {
+    // In the ellipse's frame: f = (x/a)^2 + (y/b)^2 - 1, distance ~ |f| / |grad f|.
+    const double dx = p.x - e.center.x, dy = p.y - e.center.y;
+    const double x = c * dx + s * dy, y = -s * dx + c * dy;
+    const double f = x * x / (a * a) + y * y / (b * b) - 1;
+    const double g = 2 * std::hypot(x / (a * a), y / (b * b));
+    const double d = g > 0 ? f / g : 0;
+    sum += d * d;
+  }
+  return std::sqrt(sum / double(contour.size()));
 }
 
 std::vector<std::string> borders_touched(const cv::Rect& b, cv::Size image, int margin_px) {

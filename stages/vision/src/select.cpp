@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "graspflow/stages/vision/contour_tools.hpp"
+
 namespace gf::vision {
 
 namespace {
@@ -183,6 +185,11 @@ Acceptance accept_cylinders(const Blobs& blobs, const std::vector<CandidateFit>&
   const std::size_t m = seconds.empty() ? n : 2 * n;
   std::vector<std::string> why(m);
   auto fit_of = [&](std::size_t i) -> const CandidateFit& { return i < n ? fits[i] : seconds[i - n]; };
+  std::vector<double> ellipse(n, -1);  // each blob's ellipse_rms_px, once, where a valid fit asks
+  auto ellipse_of = [&](std::size_t b) {
+    if (ellipse[b] < 0) ellipse[b] = ellipse_rms_px(blobs.items[b].contour);
+    return ellipse[b];
+  };
   for (std::size_t i = 0; i < m; ++i) {
     const std::size_t b = i % n;
     std::string verdict;  // why the verdict is not ok, "" when it is (or there is none)
@@ -195,6 +202,14 @@ Acceptance accept_cylinders(const Blobs& blobs, const std::vector<CandidateFit>&
       fit = "no fit: " + fit_of(i).error;
     else if (!fit_of(i).fit->valid)
       fit = fit_of(i).fit->reason;
+    else if (cfg.max_ellipse_rms_px > 0 && ellipse_of(b) <= cfg.max_ellipse_rms_px) {
+      char buf[220];
+      std::snprintf(buf, sizeof buf,
+                    "its outline is an ellipse within %.2f px rms <= max_ellipse_rms_px %.2f (a cylinder's "
+                    "has straight sides): a ball or a fruit seen whole, not a cylinder",
+                    ellipse[b], cfg.max_ellipse_rms_px);
+      fit = buf;
+    }
     if (!verdict.empty() && (cfg.refuse_on_verdict || !fit.empty()))
       why[i] = fit.empty() ? verdict : verdict + "; " + fit;
     else

@@ -48,6 +48,13 @@ struct CircleFit {
 };
 CircleFit fit_circle(const std::vector<cv::Point>& points);
 
+// How far a contour lies from the ellipse that fits it (cv::fitEllipseDirect, Fitzgibbon's direct fit):
+// the RMS of each point's first-order (Sampson) distance to it, px. A whole ellipse drawn in pixels gives
+// about 0.26 px (its boundary pixels' centres lie within half a pixel of it); an outline with straight
+// sides meeting curved ends (a cylinder's, seen from the side or obliquely) lies farther from any ellipse.
+// Infinity for fewer than 6 points or a degenerate fit.
+double ellipse_rms_px(const std::vector<cv::Point>& contour);
+
 // Which image borders a box comes within `margin_px` of: "left", "top", "right", "bottom" (in that order).
 std::vector<std::string> borders_touched(const cv::Rect& bbox, cv::Size image, int margin_px);
 // "left", "left and top", "left, top and right".

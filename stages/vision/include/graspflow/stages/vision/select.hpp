@@ -77,12 +77,17 @@ double fit_score(const Cylinder& c, const SelectConfig& cfg);
 // set (otherwise the verdict only prefixes the reason of a refused fit: a can cut by the border still shows
 // its radius and axis), or when it is the same cylinder as another accepted one with more inliers (axes
 // within same_axis_deg, axis lines within same_line_m of each other, radii within same_radius_m): one
-// object split into two blobs by an occluder.
+// object split into two blobs by an occluder. With max_ellipse_rms_px > 0, a valid fit is refused too when
+// its blob's whole outline is an ellipse within that (ellipse_rms_px): a ball or a fruit is a quadric, and
+// a quadric's outline is a conic from any viewpoint, while a cylinder's has straight sides (except end on,
+// where its lid hides its wall). A blob cut by an occluder, a depth step or the border, or merged with a
+// neighbour, has an outline that no ellipse fits: the test then says nothing.
 struct AcceptConfig {
   double same_axis_deg = 6;
   double same_line_m = 0.015;
   double same_radius_m = 0.006;
   bool refuse_on_verdict = true;
+  double max_ellipse_rms_px = 0;
 };
 struct Acceptance {
   std::vector<int> accepted;  // candidate indices, in candidate order (n + i: blob i's second fit)
