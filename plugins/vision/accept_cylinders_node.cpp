@@ -12,9 +12,11 @@ class AcceptCylindersNode final : public Stage {
   enum In { kBlobs, kCylinders, kVerdicts, kSeconds };
   enum Out { kCylindersOut, kRejected };
   static Contract contract() {
-    Contract c{"accept_cylinders",
-               "Every candidate whose fit is a valid cylinder, and every other candidate with its reason "
-               "(its verdict, the fit's refusal, or the same cylinder as a better candidate)."};
+    Contract c{
+        "accept_cylinders",
+        "Every candidate whose fit is a valid cylinder, and every other candidate with its reason "
+        "(its verdict, the fit's refusal, an outline that is a whole ellipse with max_ellipse_rms_px, or "
+        "the same cylinder as a better candidate)."};
     c.input("blobs", "blobs", "the candidates (blob_detect)");
     c.input("cylinders", "list<cylinder>", "one fit per blob (a map over the blobs)");
     c.input("verdicts", "list<verdict>", "one verdict per blob (e.g. verify: cut by the border)", true);
