@@ -14,7 +14,8 @@ class BackProjectNode final : public Stage {
   static Contract contract() {
     Contract c{
         "back_project",
-        "Blob centres to 3D world points: median depth in a window around each centre, pinhole inverse "
+        "Blob centres to 3D world points: median depth of the blob's inner pixels in a window around each "
+        "centre (the nearest inner pixel when the centre lies off the blob), pinhole inverse "
         "X = (u-cx) z/fx, Y = (v-cy) z/fy, then T_world_camera. A blob without depth gets valid = false."};
     c.input("blobs", "blobs", "blobs whose centres to locate");
     c.input("depth", "depth_image", "registered depth, metres, NaN = missing");

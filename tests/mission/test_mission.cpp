@@ -374,6 +374,22 @@ TEST(MissionMemory, AGraspIsNeverPlannedOnAnObjectProcessedBefore) {
     fly_campaign_world(seed, k, noisy);
 }
 
+// A detection lies on its blob. Worlds 99 and 181 of seed 24101 (perfect odometry), first flown in session
+// 24: seen from a scan window, red seen past a shelf (in world 99 a can lying on the floor) made two parts,
+// merged into one blob whose centre lay between them, on the shelf top. Read there, the detection opened
+// a new track 0.2-0.25 m from the can standing on that shelf (processed before); the approach found only
+// objects processed before and refused: 1 revisit each. back_project now reads a blob's depth on its own
+// pixels (BackProject.ThePointOfABlobIsOnItsOwnPixels).
+TEST(MissionMemory, ADetectionIsReadOnItsBlobNotOnWhatIsBetweenItsParts) {
+  for (int k : {99, 181}) {
+    const MissionReport r = fly_campaign_world(24101, k, false);
+    EXPECT_EQ(count(r.log, "LAND", "DONE"), 1);
+    int grasped = 0;
+    for (const auto& o : r.objects) grasped += o.grasped;
+    EXPECT_EQ(grasped, k == 99 ? 3 : 5) << "world " << k;
+  }
+}
+
 // A plan fitted on another object seen before is that object's, not the one being processed, whatever
 // that other object's status. World 18 of seed 21401 (noisy odometry, the campaign's mission seed), first
 // flown in session 21: `middle_0` stands on a shelf behind `edge_1` (grasped before) as seen from its

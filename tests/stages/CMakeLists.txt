@@ -26,7 +26,7 @@ graspflow_test(test_support_cut SOURCES test_support_cut.cpp
                LIBS graspflow_stages_geometry graspflow_stages_sim graspflow_stages_vision)
 graspflow_test(test_concave_cut SOURCES test_concave_cut.cpp
                LIBS graspflow_stages_geometry graspflow_stages_sim)
-graspflow_test(test_back_project SOURCES test_back_project.cpp LIBS graspflow_stages_geometry)
+graspflow_test(test_back_project SOURCES test_back_project.cpp LIBS graspflow_stages_geometry graspflow_stages_vision)
 graspflow_test(test_centroid SOURCES test_centroid.cpp LIBS graspflow_stages_geometry)
 graspflow_test(test_normals SOURCES test_normals.cpp LIBS graspflow_stages_geometry)
 graspflow_test(test_plane_fit SOURCES test_plane_fit.cpp LIBS graspflow_stages_geometry)

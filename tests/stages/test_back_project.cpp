@@ -4,12 +4,14 @@
 #include <cmath>
 #include <iomanip>
 #include <limits>
+#include <opencv2/imgproc.hpp>
 #include <random>
 #include <vector>
 
 #include "geometry_synth.hpp"
 #include "graspflow/stages/geometry/back_project.hpp"
 #include "graspflow/stages/geometry/pinhole.hpp"
+#include "graspflow/stages/vision/blob_detect.hpp"
 
 using namespace gf;
 using namespace gf::geometry;
@@ -116,6 +118,94 @@ TEST(BackProject, MissingDepthAndOutliers) {
   // window_px 0 reads the centre pixel only: the wrong pixel is then taken as it is.
   const Points raw = back_project(blobs_of({blob_at(500, 400)}), r.depth, cam, T, {0});
   EXPECT_NEAR(raw.xyz[0].z(), 1.0 - 0.3, 1e-6);
+}
+
+// The point of a blob lies on the blob's own pixels, whatever its shape. Worlds 99 and 181 of mission seed
+// 24101 (perfect odometry, first flown in session 24): a can on the floor seen past a shelf's corner made
+// two parts, merged into one blob whose centre lay between them, on the shelf; the depth read there put a
+// detection on the shelf top, 0.25 m from the can standing on it and 0.46 m from the can seen, and a track
+// was opened and approached for it (1 revisit each). Drawn here, 600 blobs found by blob_detect (its
+// merge distance, 15 px) in three kinds whose centre can fall off the object: a bar cut in two by a nearer
+// occluder 4-12 px wide, an arc of a ring (200-300 deg), and an L of two thin arms. The object, the
+// occluder and the background each have their own depth: the point must have the object's depth, at an
+// object pixel.
+TEST(BackProject, ThePointOfABlobIsOnItsOwnPixels) {
+  const Camera cam;
+  std::mt19937 rng(24101);
+  std::uniform_real_distribution<double> U(0, 1);
+  int blobs_seen = 0, centre_off = 0, merged = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    const int kind = trial % 3;
+    cv::Mat obj = cv::Mat::zeros(480, 640, CV_8UC1), occ = cv::Mat::zeros(480, 640, CV_8UC1);
+    const cv::Point2f c(float(160 + 320 * U(rng)), float(130 + 220 * U(rng)));
+    const float angle = float(360 * U(rng));
+    const double a = angle * CV_PI / 180;
+    if (kind == 0) {  // a bar, and an occluder across its middle
+      const float len = float(60 + 140 * U(rng)), wid = float(12 + 28 * U(rng));
+      std::vector<cv::Point2f> q(4);
+      cv::RotatedRect(c, {len, wid}, angle).points(q.data());
+      cv::fillConvexPoly(obj, std::vector<cv::Point>(q.begin(), q.end()), 255);
+      std::vector<cv::Point2f> o(4);
+      cv::RotatedRect(c, {float(4 + 8 * U(rng)), 3 * wid}, angle).points(o.data());
+      cv::fillConvexPoly(occ, std::vector<cv::Point>(o.begin(), o.end()), 255);
+    } else if (kind == 1) {  // an arc of a ring
+      const int r = int(30 + 50 * U(rng)), t = int(8 + 12 * U(rng)), span = int(200 + 100 * U(rng));
+      cv::ellipse(obj, c, {r, r}, angle, 0, span, 255, t);
+    } else {  // an L
+      const int l1 = int(50 + 100 * U(rng)), l2 = int(50 + 100 * U(rng)), t = int(8 + 10 * U(rng));
+      const cv::Point p0(c), p1(int(c.x + l1 * std::cos(a)), int(c.y + l1 * std::sin(a))),
+          p2(int(c.x - l2 * std::sin(a)), int(c.y + l2 * std::cos(a)));
+      cv::line(obj, p0, p1, 255, t);
+      cv::line(obj, p0, p2, 255, t);
+    }
+    const float z_obj = float(0.8 + 0.8 * U(rng)), z_occ = z_obj - 0.2f, z_bg = z_obj + 0.5f;
+    cv::Mat depth(480, 640, CV_32FC1, cv::Scalar(z_bg));
+    depth.setTo(z_obj, obj);
+    depth.setTo(z_occ, occ);
+    obj.setTo(0, occ);
+    const Blobs blobs = gf::vision::blob_detect(obj);
+    const Points pts = back_project(blobs, depth, cam, Eigen::Isometry3d::Identity());
+    ASSERT_EQ(pts.xyz.size(), blobs.items.size());
+    for (std::size_t i = 0; i < blobs.items.size(); ++i) {
+      const Blob& b = blobs.items[i];
+      ++blobs_seen;
+      merged += b.parts > 1;
+      centre_off += std::abs(median_depth(depth, b.center.x, b.center.y, 2) - z_obj) > 1e-4;
+      ASSERT_TRUE(pts.valid[i]) << "trial " << trial << ": " << pts.reason;
+      const Eigen::Vector3d& p = pts.xyz[i];
+      EXPECT_NEAR(p.z(), z_obj, 1e-5) << "trial " << trial << " kind " << kind << " blob " << i;
+      const int u = int(std::lround(cam.fx * p.x() / p.z() + cam.cx)),
+                v = int(std::lround(cam.fy * p.y() / p.z() + cam.cy));
+      ASSERT_TRUE(u >= 0 && u < 640 && v >= 0 && v < 480) << "trial " << trial;
+      EXPECT_NE(obj.at<uchar>(v, u), 0) << "trial " << trial << " blob " << i << " at " << u << ", " << v;
+    }
+  }
+  std::printf("%d blobs (%d merged from parts): the depth at the centre was off the object for %d\n",
+              blobs_seen, merged, centre_off);
+  EXPECT_GE(blobs_seen, 600);
+  EXPECT_GE(merged, 150);                 // the occluded bars, rejoined
+  EXPECT_GE(centre_off, blobs_seen / 3);  // the case is exercised: read at its centre, a third would miss
+}
+
+// A blob is read where it is, not where it has depth: a red face seen at a grazing angle keeps almost no
+// depth, and its few pixels with depth (an edge) do not locate it. The reddish table of
+// MissionMemory.ACanOnAReddishTableIsFound (table 2) showed its side face so: located by its top edge, it
+// became a candidate and was approached.
+TEST(BackProject, ABlobWithoutDepthWhereItIsReadHasNoPoint) {
+  const Camera cam;
+  cv::Mat mask = cv::Mat::zeros(480, 640, CV_8UC1);
+  mask(cv::Rect(300, 150, 40, 120)).setTo(255);
+  cv::Mat depth(480, 640, CV_32FC1, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  depth(cv::Rect(0, 0, 640, 150)).setTo(1.5f);  // the floor beyond, and the face's top rows
+  depth(cv::Rect(300, 150, 40, 4)).setTo(1.1f);
+  const Blobs blobs = gf::vision::blob_detect(mask);
+  ASSERT_EQ(blobs.items.size(), 1u);
+  const Points pts = back_project(blobs, depth, cam, Eigen::Isometry3d::Identity());
+  EXPECT_FALSE(pts.valid[0]);
+  EXPECT_NE(pts.reason.find("1 of 1 blob(s) without valid depth on their pixels"), std::string::npos)
+      << pts.reason;
+  depth(cv::Rect(300, 150, 40, 120)).setTo(1.1f);  // the same face with its depth
+  EXPECT_NEAR(back_project(blobs, depth, cam, Eigen::Isometry3d::Identity()).xyz[0].z(), 1.1, 1e-6);
 }
 
 TEST(BackProject, EmptyAndBadInput) {

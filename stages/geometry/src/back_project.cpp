@@ -1,14 +1,79 @@
 #include "graspflow/stages/geometry/back_project.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
 #include "graspflow/stages/geometry/pinhole.hpp"
 
 namespace gf::geometry {
+
+namespace {
+
+// Median of the valid depths at the pixels of `region` (a mask of the image box `roi`) in the
+// (2 w + 1)^2 window around (cu, cv); NaN when there is none. The same convention as median_depth.
+double median_in_region(const cv::Mat& depth, const cv::Mat& region, const cv::Rect& roi, int cu, int cv_,
+                        int w, std::vector<float>& vals) {
+  vals.clear();
+  for (int y = std::max(roi.y, cv_ - w); y <= std::min(roi.y + roi.height - 1, cv_ + w); ++y) {
+    const uchar* m = region.ptr<uchar>(y - roi.y);
+    const float* d = depth.ptr<float>(y);
+    for (int x = std::max(roi.x, cu - w); x <= std::min(roi.x + roi.width - 1, cu + w); ++x)
+      if (m[x - roi.x] && std::isfinite(d[x]) && d[x] > 0) vals.push_back(d[x]);
+  }
+  if (vals.empty()) return std::numeric_limits<double>::quiet_NaN();
+  auto mid = vals.begin() + std::ptrdiff_t(vals.size() / 2);
+  std::nth_element(vals.begin(), mid, vals.end());
+  if (vals.size() % 2 == 1) return *mid;
+  return 0.5 * (double(*std::max_element(vals.begin(), mid)) + double(*mid));
+}
+
+// The pixel that stands for a blob and its depth. A blob without an outline: its centre, the median of the
+// window around it. Else only the blob's inner pixels count (the filled outline eroded by one pixel: not
+// its edge, not the one-pixel bridges that join a merged blob's parts). When the centre is not an inner
+// pixel (the centre of a merged or a bent blob lies off its pixels, on whatever is behind), the inner pixel
+// nearest the centre stands for the blob. A blob without depth there has none: a blob whose depth is mostly
+// missing (a face seen at a grazing angle) is not located by its few pixels that have some.
+struct Located {
+  double u = 0, v = 0, z = std::numeric_limits<double>::quiet_NaN();
+};
+Located locate(const Blob& b, const cv::Mat& depth, int w, std::vector<float>& vals) {
+  Located at{b.center.x, b.center.y};
+  if (b.contour.empty()) {
+    at.z = median_depth(depth, b.center.x, b.center.y, w);
+    return at;
+  }
+  cv::Rect roi;
+  const cv::Mat region = blob_mask_roi(b, depth.size(), roi);
+  if (region.empty()) return at;
+  cv::Mat inner;
+  cv::erode(region, inner, cv::Mat(), {-1, -1}, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+  if (cv::countNonZero(inner) == 0) inner = region;  // a blob one or two pixels thin: all of it
+  int cu = int(std::lround(b.center.x)), cv_ = int(std::lround(b.center.y));
+  if (!(roi.contains({cu, cv_}) && inner.at<uchar>(cv_ - roi.y, cu - roi.x))) {
+    long long best = std::numeric_limits<long long>::max();
+    int bu = cu, bv = cv_;
+    for (int y = 0; y < inner.rows; ++y) {
+      const uchar* m = inner.ptr<uchar>(y);
+      for (int x = 0; x < inner.cols; ++x) {
+        if (!m[x]) continue;
+        const long long du = x + roi.x - cu, dv = y + roi.y - cv_, d2 = du * du + dv * dv;
+        if (d2 < best) best = d2, bu = x + roi.x, bv = y + roi.y;
+      }
+    }
+    cu = bu, cv_ = bv;
+    at.u = cu, at.v = cv_;
+  }
+  at.z = median_in_region(depth, inner, roi, cu, cv_, w, vals);
+  return at;
+}
+
+}  // namespace
 
 Points back_project(const Blobs& blobs, const cv::Mat& depth, const Camera& cam,
                     const Eigen::Isometry3d& T_world_camera, const BackProjectConfig& cfg) {
@@ -17,17 +82,19 @@ Points back_project(const Blobs& blobs, const cv::Mat& depth, const Camera& cam,
   out.reason = blobs.reason;
   if (blobs.items.empty() && out.reason.empty()) out.reason = "no blob";
   int missing = 0;
+  std::vector<float> vals;
   for (const Blob& b : blobs.items) {
-    const double z = median_depth(depth, b.center.x, b.center.y, cfg.window_px);
-    const bool ok = std::isfinite(z);
+    const Located at = locate(b, depth, cfg.window_px, vals);
+    const bool ok = std::isfinite(at.z);
     out.valid.push_back(ok);
-    out.xyz.push_back(ok ? Eigen::Vector3d(T_world_camera * pixel_to_camera(b.center.x, b.center.y, z, cam))
+    out.xyz.push_back(ok ? Eigen::Vector3d(T_world_camera * pixel_to_camera(at.u, at.v, at.z, cam))
                          : Eigen::Vector3d::Zero());
     missing += !ok;
   }
   if (missing > 0)
     out.reason = std::to_string(missing) + " of " + std::to_string(blobs.items.size()) +
-                 " blob(s) without valid depth within " + std::to_string(cfg.window_px) + " px of the centre";
+                 " blob(s) without valid depth on their pixels (within " + std::to_string(cfg.window_px) +
+                 " px of the centre for a blob without an outline)";
   return out;
 }
 
