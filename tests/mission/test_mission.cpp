@@ -390,6 +390,23 @@ TEST(MissionMemory, ADetectionIsReadOnItsBlobNotOnWhatIsBetweenItsParts) {
   }
 }
 
+// Two blobs of one image with only something nearer between them are parts of one object. World 8 of seed
+// 23101 (perfect odometry), first flown in session 23: from a scan window, a can lying behind a shelf's
+// edge showed as two blobs, the shelf top between them. Both lay inside the gate of the can's track
+// (grasped before), but the blobs of one image are associated one to one, so the second opened a track,
+// which was approached and refused as the can processed before: 1 revisit. Now it is the same object, and
+// the can lying 0.25 m from it, with the floor between them in the image, stays an object of its own.
+TEST(MissionMemory, TwoPartsOfOneCanSeenPastAShelfAreOneObject) {
+  const MissionReport r = fly_campaign_world(23101, 8, false);
+  EXPECT_EQ(count(r.log, "LAND", "DONE"), 1);
+  EXPECT_TRUE(std::any_of(r.log.begin(), r.log.end(), [](const std::string& l) {
+    return l.find("the part of another's object seen past something nearer") != std::string::npos;
+  }));
+  int grasped = 0;
+  for (const auto& o : r.objects) grasped += o.grasped;
+  EXPECT_EQ(grasped, 6);
+}
+
 // A plan fitted on another object seen before is that object's, not the one being processed, whatever
 // that other object's status. World 18 of seed 21401 (noisy odometry, the campaign's mission seed), first
 // flown in session 21: `middle_0` stands on a shelf behind `edge_1` (grasped before) as seen from its

@@ -3,6 +3,8 @@
 #include "mission_impl.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
 
 namespace gf::mission {
 using namespace detail;
@@ -181,6 +183,38 @@ Mission::Impl::Step Mission::Impl::scan_next() {
           fmt("window %d/%d at (%.2f, %.2f)", int(window) + 1, int(scan.windows.size()), w.x(), w.y())};
 }
 
+namespace {
+
+// Whether two blobs of one image are parts of one object with something nearer the camera between them
+// (a can seen past a shelf's edge): on the image line between their centres, every pixel that is in
+// neither blob and has depth is nearer than both blobs by `margin_m`, and at least half of them have depth
+// (a pixel without depth, as at the occluder's edge, says nothing). A pixel between them at their depth
+// or beyond (the floor in a gap) says that nothing hides the gap: two objects.
+bool hidden_between(const cv::Mat& depth, const Blob& a, const Blob& b, double za, double zb,
+                    double margin_m) {
+  const cv::Point pa(int(std::lround(a.center.x)), int(std::lround(a.center.y))),
+      pb(int(std::lround(b.center.x)), int(std::lround(b.center.y)));
+  const cv::Rect image(0, 0, depth.cols, depth.rows);
+  if (!image.contains(pa) || !image.contains(pb) || a.contour.empty() || b.contour.empty()) return false;
+  const double nearer = std::min(za, zb) - margin_m;
+  int gap = 0, nearer_px = 0;
+  cv::LineIterator it(depth, pa, pb, 8);
+  for (int k = 0; k < it.count; ++k, ++it) {
+    const cv::Point q = it.pos();
+    const cv::Point2f qf(float(q.x), float(q.y));
+    if (cv::pointPolygonTest(a.contour, qf, false) >= 0 || cv::pointPolygonTest(b.contour, qf, false) >= 0)
+      continue;
+    const float z = depth.at<float>(q);
+    ++gap;
+    if (!(std::isfinite(z) && z > 0)) continue;  // no depth (the edge of the occluder): says nothing
+    if (z >= nearer) return false;
+    ++nearer_px;
+  }
+  return nearer_px > 0 && 2 * nearer_px >= gap;
+}
+
+}  // namespace
+
 // Every blob centre in view joins the track that holds it or opens one; the nearest track not yet
 // processed is opened. A blob cut by the image border or merged from several parts may lie anywhere on the
 // object: its bound is the object's half extent, not its radius.
@@ -189,10 +223,11 @@ Mission::Impl::Step Mission::Impl::detect() {
   const auto* blobs = output<Blobs>(v.out, "blobs");
   const auto* pts = output<Points>(v.out, "points");
   std::vector<int> fresh;
-  int seen = 0, known = 0, large = 0;
+  int seen = 0, known = 0, large = 0, parts_of_one = 0;
   double largest_m = 0;
   if (blobs && pts) {
     std::vector<Detection> ds;
+    std::vector<std::size_t> blob_of;  // the blob of each detection
     const Eigen::Isometry3d T_camera_world = v.T_est_camera.inverse();
     for (std::size_t i = 0; i < pts->xyz.size(); ++i) {
       if (!pts->valid.empty() && !pts->valid[i]) continue;
@@ -210,10 +245,27 @@ Mission::Impl::Step Mission::Impl::detect() {
       const bool whole =
           i < blobs->items.size() && !blobs->items[i].touches_border && blobs->items[i].parts == 1;
       ds.push_back(detection(pts->xyz[i], v, whole ? cfg.object_radius_m : cfg.object_half_extent_m));
+      blob_of.push_back(i);
     }
     seen = int(ds.size());
-    // One to one within the image: a red can beside a refused red ball is not the ball seen again.
-    const std::vector<int> ks = memory.associate_view(ds);
+    // One to one within the image: a red can beside a refused red ball is not the ball seen again. But a
+    // blob left without a track, held by the gate of a track that another blob of this image took, is a
+    // part of that object when only something nearer separates the two (the can behind a shelf's edge).
+    std::vector<int> ks = memory.associate_view(ds);
+    for (std::size_t i = 0; i < ds.size(); ++i) {
+      if (ks[i] >= 0 || blob_of[i] >= blobs->items.size()) continue;
+      for (std::size_t j = 0; j < ds.size(); ++j) {
+        if (ks[j] < 0 || j == i || blob_of[j] >= blobs->items.size()) continue;
+        if (memory.gate_margin(memory.track(ks[j]), ds[i]) < 0) continue;
+        const double zi = (T_camera_world * ds[i].p).z(), zj = (T_camera_world * ds[j].p).z();
+        if (!hidden_between(v.frame.depth, blobs->items[blob_of[i]], blobs->items[blob_of[j]], zi, zj,
+                            cfg.occluder_margin_m))
+          continue;
+        ks[i] = ks[j];
+        ++parts_of_one;
+        break;
+      }
+    }
     for (std::size_t i = 0; i < ds.size(); ++i) {
       int k = ks[i];
       if (k >= 0 && memory.track(k).closed()) {
@@ -224,12 +276,16 @@ Mission::Impl::Step Mission::Impl::detect() {
       if (std::find(fresh.begin(), fresh.end(), k) == fresh.end()) fresh.push_back(k);
     }
   }
-  const std::string too_large =
-      large
-          ? fmt("; %d blob(s) wider than any object (%.2f m across > max_region_m %.2f): furniture or floor "
-                "of the object's colour, not candidates",
-                large, largest_m, cfg.max_region_m)
-          : std::string();
+  const std::string hidden =
+      parts_of_one ? fmt("; %d blob(s) the part of another's object seen past something nearer", parts_of_one)
+                   : std::string();
+  const std::string notes =
+      hidden +
+      (large
+           ? fmt("; %d blob(s) wider than any object (%.2f m across > max_region_m %.2f): furniture or floor "
+                 "of the object's colour, not candidates",
+                 large, largest_m, cfg.max_region_m)
+           : std::string());
   if (fresh.empty() || opened_in_window >= cfg.max_objects_per_window) {
     std::string why =
         !fresh.empty()
@@ -237,8 +293,8 @@ Mission::Impl::Step Mission::Impl::detect() {
         : !blobs || blobs->items.empty()
             ? "no blob" + (blobs && !blobs->reason.empty() ? " (" + blobs->reason + ")" : std::string())
         : seen == 0 && large > 0
-            ? "no candidate" + too_large
-            : fmt("%d blob(s), all of objects processed before (%d)", seen, known) + too_large;
+            ? "no candidate" + notes
+            : fmt("%d blob(s), all of objects processed before (%d)", seen, known) + notes;
     ++window;
     opened_in_window = 0;
     return {Outcome::NoneLeft, why};
@@ -251,7 +307,7 @@ Mission::Impl::Step Mission::Impl::detect() {
   return {Outcome::Found,
           fmt("%d new object(s) in view; nearest: track %d at %s (%d view(s))", int(fresh.size()), cur_track,
               vec3(target).c_str(), memory.track(cur_track).views) +
-              too_large};
+              notes};
 }
 
 std::string Mission::Impl::other_track_reason(const Eigen::Vector3d& p, int k, bool in_front) const {

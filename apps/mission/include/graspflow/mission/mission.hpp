@@ -96,6 +96,10 @@ struct MissionConfig {
                                // centre's depth) is no object the mission grasps (cans are 8-20 cm long):
                                // furniture or floor of the object's colour, never opened (blobs merged from
                                // parts stay candidates: two objects near each other; 0: every blob is one)
+  double occluder_margin_m = 0.03;   // two blobs of one image are parts of one object when every pixel on
+                                     // the line between their centres that neither holds is nearer the
+                                     // camera than both by this (a can seen past a shelf's edge), and the
+                                     // track of one holds the other
   int max_objects_per_window = 8;    // objects one scan window may open
   double flight_budget_s = 0;        // 0: from the scan (see above)
   double budget_per_window_s = 150;  // the default budget's allowance per scan window
