@@ -111,6 +111,17 @@ int count(const std::vector<std::string>& log, const std::string& from, const st
   }));
 }
 
+// Whether some line of the log holds `text`.
+bool logged(const MissionReport& r, const std::string& text) {
+  return std::any_of(r.log.begin(), r.log.end(),
+                     [&](const std::string& l) { return l.find(text) != std::string::npos; });
+}
+
+int grasped_count(const MissionReport& r) {
+  return int(
+      std::count_if(r.objects.begin(), r.objects.end(), [](const ObjectReport& o) { return o.grasped; }));
+}
+
 const ObjectReport* find(const MissionReport& r, const std::string& id) {
   for (const auto& o : r.objects)
     if (o.id == id) return &o;
@@ -181,8 +192,7 @@ TEST(MissionStateMachine, NothingToFindFliesTheWholeScanAndLands) {
   EXPECT_TRUE(r.objects.empty());
   EXPECT_EQ(count(r.log, "SCAN", "DETECT"), r.windows);
   EXPECT_EQ(count(r.log, "LAND", "DONE"), 1);
-  EXPECT_TRUE(std::any_of(r.log.begin(), r.log.end(),
-                          [](const std::string& l) { return l.find("found nothing") != std::string::npos; }));
+  EXPECT_TRUE(logged(r, "found nothing"));
 }
 
 TEST(MissionStateMachine, RefusedStepsAreRetriedABoundedNumberOfTimes) {
@@ -232,9 +242,7 @@ TEST(MissionMemory, ARefusedObjectIsNeverApproachedAgain) {
     EXPECT_EQ(r.revisits, 0) << to_string(odo);
     EXPECT_EQ(count(r.log, "DETECT", "APPROACH"), int(r.objects.size())) << to_string(odo);
     // Seen again from later windows, and known there.
-    EXPECT_TRUE(std::any_of(r.log.begin(), r.log.end(), [](const std::string& l) {
-      return l.find("all of objects processed before") != std::string::npos;
-    })) << to_string(odo);
+    EXPECT_TRUE(logged(r, "all of objects processed before")) << to_string(odo);
     EXPECT_EQ(count(r.log, "LAND", "DONE"), 1);
   }
 }
@@ -303,9 +311,7 @@ TEST(MissionMemory, AReddishTableIsNotAnObject) {
     const ObjectReport* can = find(r, "lying");
     ASSERT_NE(can, nullptr);
     EXPECT_TRUE(can->grasped) << can->reason;
-    const bool said = std::any_of(r.log.begin(), r.log.end(), [](const std::string& l) {
-      return l.find("wider than any object") != std::string::npos;
-    });
+    const bool said = logged(r, "wider than any object");
     if (max_region > 0) {
       EXPECT_EQ(r.revisits, 0);
       EXPECT_TRUE(said);
@@ -362,12 +368,8 @@ MissionReport fly_campaign_world(uint64_t seed, int k, bool noisy) {
 TEST(MissionMemory, AGraspIsNeverPlannedOnAnObjectProcessedBefore) {
   const MissionReport r = fly_campaign_world(606, 71, true);
   EXPECT_EQ(count(r.log, "LAND", "DONE"), 1);
-  EXPECT_TRUE(std::any_of(r.log.begin(), r.log.end(), [](const std::string& l) {
-    return l.find("grasped before: an object processed before") != std::string::npos;
-  }));
-  int grasped = 0;
-  for (const auto& o : r.objects) grasped += o.grasped;
-  EXPECT_EQ(grasped, 4);
+  EXPECT_TRUE(logged(r, "grasped before: an object processed before"));
+  EXPECT_EQ(grasped_count(r), 4);
   // And the two worlds of ObjectMemory.OneToOneTheDetectionNearerWhereTheTrackWasSeenKeepsIt, flown: world
   // 17 of seed 1225 (perfect) and world 13 of seed 2718 (noisy), 1 revisit each under the earlier rankings.
   for (const auto& [seed, k, noisy] : {std::tuple<uint64_t, int, bool>{1225, 17, false}, {2718, 13, true}})
@@ -384,9 +386,7 @@ TEST(MissionMemory, ADetectionIsReadOnItsBlobNotOnWhatIsBetweenItsParts) {
   for (int k : {99, 181}) {
     const MissionReport r = fly_campaign_world(24101, k, false);
     EXPECT_EQ(count(r.log, "LAND", "DONE"), 1);
-    int grasped = 0;
-    for (const auto& o : r.objects) grasped += o.grasped;
-    EXPECT_EQ(grasped, k == 99 ? 3 : 5) << "world " << k;
+    EXPECT_EQ(grasped_count(r), k == 99 ? 3 : 5) << "world " << k;
   }
 }
 
@@ -399,12 +399,8 @@ TEST(MissionMemory, ADetectionIsReadOnItsBlobNotOnWhatIsBetweenItsParts) {
 TEST(MissionMemory, TwoPartsOfOneCanSeenPastAShelfAreOneObject) {
   const MissionReport r = fly_campaign_world(23101, 8, false);
   EXPECT_EQ(count(r.log, "LAND", "DONE"), 1);
-  EXPECT_TRUE(std::any_of(r.log.begin(), r.log.end(), [](const std::string& l) {
-    return l.find("the part of another's object seen past something nearer") != std::string::npos;
-  }));
-  int grasped = 0;
-  for (const auto& o : r.objects) grasped += o.grasped;
-  EXPECT_EQ(grasped, 6);
+  EXPECT_TRUE(logged(r, "the part of another's object seen past something nearer"));
+  EXPECT_EQ(grasped_count(r), 6);
 }
 
 // A plan fitted on another object seen before is that object's, not the one being processed, whatever

@@ -12,7 +12,9 @@
 // holds a detection that the gate of one of its own detections holds (with that detection's sigma and bias):
 // what was seen where the track was once seen is the track, even after closer views moved its fused
 // position (a region cut by the image border, whose centre moves with the view). A detection that no track
-// holds opens a new one; the detections of one image are associated one to one. A track is closed once, as
+// holds opens a new one; the detections of one image are associated one to one (DETECT then lets a blob
+// left without a track join another blob's track when only something nearer lies between the two in the
+// image: one object seen in two parts past an occluder). A track is closed once, as
 // grasped or refused (with the reason), and a closed track is never opened again: a detection it holds is
 // known.
 #pragma once
