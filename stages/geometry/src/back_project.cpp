@@ -51,9 +51,20 @@ Located locate(const Blob& b, const cv::Mat& depth, int w, std::vector<float>& v
   cv::Rect roi;
   const cv::Mat region = blob_mask_roi(b, depth.size(), roi);
   if (region.empty()) return at;
-  cv::Mat inner;
-  cv::erode(region, inner, cv::Mat(), {-1, -1}, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
-  if (cv::countNonZero(inner) == 0) inner = region;  // a blob one or two pixels thin: all of it
+  // The 3x3 erosion by hand (outside the box counts as off the blob): cv::erode hands a blob's small box
+  // to OpenCV's thread pool, whose workers then outlive the graph (and LeakSanitizer's tracer fails on
+  // them at exit).
+  cv::Mat inner = cv::Mat::zeros(region.size(), CV_8UC1);
+  int inner_px = 0;
+  for (int y = 1; y + 1 < region.rows; ++y) {
+    const uchar *up = region.ptr<uchar>(y - 1), *mid = region.ptr<uchar>(y), *down = region.ptr<uchar>(y + 1);
+    uchar* out = inner.ptr<uchar>(y);
+    for (int x = 1; x + 1 < region.cols; ++x)
+      if (up[x - 1] && up[x] && up[x + 1] && mid[x - 1] && mid[x] && mid[x + 1] && down[x - 1] && down[x] &&
+          down[x + 1])
+        out[x] = 255, ++inner_px;
+  }
+  if (inner_px == 0) inner = region;  // a blob one or two pixels thin: all of it
   int cu = int(std::lround(b.center.x)), cv_ = int(std::lround(b.center.y));
   if (!(roi.contains({cu, cv_}) && inner.at<uchar>(cv_ - roi.y, cu - roi.x))) {
     long long best = std::numeric_limits<long long>::max();
