@@ -16,7 +16,7 @@ namespace gf::geometry {
 namespace {
 
 // Median of the valid depths at the pixels of `region` (a mask of the image box `roi`) in the
-// (2 w + 1)^2 window around (cu, cv); NaN when there is none. The same convention as median_depth.
+// (2 w + 1)^2 window around (cu, cv); NaN when there is none.
 double median_in_region(const cv::Mat& depth, const cv::Mat& region, const cv::Rect& roi, int cu, int cv_,
                         int w, std::vector<float>& vals) {
   vals.clear();
@@ -26,11 +26,7 @@ double median_in_region(const cv::Mat& depth, const cv::Mat& region, const cv::R
     for (int x = std::max(roi.x, cu - w); x <= std::min(roi.x + roi.width - 1, cu + w); ++x)
       if (m[x - roi.x] && std::isfinite(d[x]) && d[x] > 0) vals.push_back(d[x]);
   }
-  if (vals.empty()) return std::numeric_limits<double>::quiet_NaN();
-  auto mid = vals.begin() + std::ptrdiff_t(vals.size() / 2);
-  std::nth_element(vals.begin(), mid, vals.end());
-  if (vals.size() % 2 == 1) return *mid;
-  return 0.5 * (double(*std::max_element(vals.begin(), mid)) + double(*mid));
+  return median_of(vals);
 }
 
 // The pixel that stands for a blob and its depth. A blob without an outline: its centre, the median of the

@@ -106,13 +106,10 @@ std::optional<cv::Point2d> find_limb(const View& vw, const Eigen::Vector3d& c, c
   return std::nullopt;
 }
 
-// The median (of an even count, the mean of the two middle values: of two limbs on a side, not the larger).
+// The median (of an even count, the mean of the two middle values: of two limbs on a side, not the larger);
+// 0 when empty.
 double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  const auto mid = v.begin() + std::ptrdiff_t(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  if (v.size() % 2) return *mid;
-  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
+  return v.empty() ? 0 : median_of(v);
 }
 
 }  // namespace

@@ -115,13 +115,7 @@ double median_depth(const cv::Mat& depth, double u, double v, int window_px) {
       const float z = depth.at<float>(y, x);
       if (std::isfinite(z) && z > 0) vals.push_back(z);
     }
-  if (vals.empty()) return std::numeric_limits<double>::quiet_NaN();
-  auto mid = vals.begin() + std::ptrdiff_t(vals.size() / 2);
-  std::nth_element(vals.begin(), mid, vals.end());
-  if (vals.size() % 2 == 1) return *mid;
-  const float hi = *mid;
-  const float lo = *std::max_element(vals.begin(), mid);
-  return 0.5 * (double(lo) + double(hi));
+  return median_of(vals);
 }
 
 }  // namespace gf::geometry

@@ -3,7 +3,9 @@
 // image, the pixel mask of a blob, and a robust depth read around a pixel.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <optional>
 #include <string>
@@ -56,6 +58,16 @@ cv::Mat blob_mask(const Blob& blob, cv::Size size);
 // The same mask restricted to the blob's box clipped to the image: `roi` receives the box (image
 // coordinates) and the returned mask has its size. Empty roi when the blob lies outside the image.
 cv::Mat blob_mask_roi(const Blob& blob, cv::Size size, cv::Rect& roi);
+
+// The median of `v`, reordering it; of an even count, the mean of the two middle values. NaN when empty.
+template <class T>
+double median_of(std::vector<T>& v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const auto mid = v.begin() + std::ptrdiff_t(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  if (v.size() % 2 == 1) return double(*mid);
+  return 0.5 * (double(*std::max_element(v.begin(), mid)) + double(*mid));
+}
 
 // Median of the valid depths in the (2 window_px + 1)^2 window around pixel (u, v), clipped to the image.
 // Returns NaN when no depth in the window is valid.
