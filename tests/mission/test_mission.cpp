@@ -628,9 +628,10 @@ TEST(MissionSide, ABlockedDescentTakesTheNearestFreePose) {
 // rolled body (0.35 m up and down from object height) meets its top at the approach distance and up to
 // 0.2 m nearer (and 0.1 m higher or aside), and the space under the table top, which the downward scan
 // cannot see, counts as blocked. The descent goes on nearer, looking forward from the poses it steps
-// down to, and finds the pose 0.3 m nearer (the camera 0.5 m from the object) free: grasped with perfect
-// odometry (before, refused with "no safe descent to the object"). With noisy odometry's 0.10 m clearance
-// no pose that keeps the camera 0.45 m from the object is free: refused, saying so. Never a collision.
+// down to, and finds a free pose: 0.3 m nearer (the camera 0.5 m from the object) with perfect odometry,
+// nearer still with noisy odometry's 0.10 m clearance. Both grasp it (before, perfect odometry refused
+// with "no safe descent to the object"; noisy odometry did too while the descent stopped at a camera
+// 0.45 m from the object). Never a collision.
 TEST(MissionSide, ADescentBlockedByATableGoesOnNearer) {
   gf::sim::World w;
   w.file = "<table under the approach>";
@@ -648,16 +649,63 @@ TEST(MissionSide, ADescentBlockedByATableGoesOnNearer) {
     EXPECT_EQ(r.collisions, 0) << to_string(odo);
     const ObjectReport* can = find(r, "edge");
     ASSERT_NE(can, nullptr) << to_string(odo);
-    if (odo == Odometry::Perfect) {
-      EXPECT_TRUE(can->grasped) << can->reason;
-      EXPECT_EQ(count(r.log, "SIDE_DESCEND", "SIDE_PLAN"), 1);
-      bool nearer = false;
-      for (const auto& line : r.log) nearer = nearer || line.find("0.3 m nearer") != std::string::npos;
-      EXPECT_TRUE(nearer);
-    } else if (!can->grasped) {
-      EXPECT_NE(can->reason.find("no safe descent"), std::string::npos) << can->reason;
-      EXPECT_NE(can->reason.find("down to a camera 0.45 m from it"), std::string::npos) << can->reason;
-    }
+    EXPECT_TRUE(can->grasped) << to_string(odo) << ": " << can->reason;
+    EXPECT_EQ(count(r.log, "SIDE_DESCEND", "SIDE_PLAN"), 1) << to_string(odo);
+    EXPECT_TRUE(logged(r, odo == Odometry::Perfect ? "0.3 m nearer" : " m nearer, ")) << to_string(odo);
+  }
+}
+
+// The forward view from the horizontal mode, camera at a can's mid-height (a 0.2 m can of radius 0.04 m
+// standing on a support at 0.6 m; the simulator's Kinect, 49 deg high): whole in view from 0.30 m (the
+// camera at the grasp pose), cut at the bottom from 0.30 m when 0.1 m higher, whole again from 0.6 m;
+// cut at the side 0.2 m aside at 0.30 m; behind the camera when the camera faces away.
+TEST(MissionSide, AViewPoseHoldsTheObjectWholeInTheForwardImage) {
+  const DroneModel m;
+  const Drone d(m, BodyPose{}, 1);
+  const gf::Camera cam;
+  const Eigen::Vector2d axis(2.0, 0.5);
+  auto cut = [&](double distance, double raise, double aside, double yaw = 0) {
+    // Heading +x, the camera `distance` before the axis: the body is placed so that the camera is there.
+    const Eigen::Vector3d want(axis.x() - distance, axis.y() + aside, 0.7 + raise);
+    BodyPose b{want, yaw, M_PI / 2};
+    b.p += want - d.camera_from(b).translation();
+    return upright_cylinder_cut(d.camera_from(b), cam, axis, 0.6, 0.8, 0.04, 0.05);
+  };
+  EXPECT_EQ(cut(0.30, 0, 0), "");
+  EXPECT_EQ(cut(0.75, 0.1, 0.1), "");
+  EXPECT_NE(cut(0.30, 0.1, 0).find("bottom rim leaves the image"), std::string::npos) << cut(0.30, 0.1, 0);
+  EXPECT_EQ(cut(0.60, 0.1, 0), "");
+  EXPECT_NE(cut(0.30, 0, 0.2).find("leaves the image"), std::string::npos);
+  EXPECT_NE(cut(0.30, 0, 0, M_PI).find("behind the camera"), std::string::npos);
+}
+
+// A tall shelf stands 0.45 m behind the front face of the low shelf a can stands on, 0.12 m from its edge
+// (world 4 of the campaign's seed 25001 has the like: two shelves 0.45 m apart). The grasp pose, the body
+// 0.35 m from the can, is clear of both faces by 0.14 m; the rolled body is 0.16 m thick. A view with the
+// camera 0.45 m from the can puts the body's back into the tall shelf, so the descent goes on nearer, to
+// the grasp pose at most (the camera 0.30 m from the can), taking only poses from which the can lies
+// whole in the forward image. Before, every pose was refused down to the camera 0.45 m from the can:
+// "no safe descent to the object". Both odometries grasp it, without a collision, each forward view
+// whole (no retry for a blob the image's border cuts).
+TEST(MissionSide, BetweenTwoShelvesTheForwardViewIsTakenNearTheGraspPose) {
+  gf::sim::World w;
+  w.file = "<a tall shelf behind the approach>";
+  w.shelves.push_back(shelf({1.9, 0.2, 0.3}, {0.5, 1.2, 0.6}));   // front face at x = 1.65, top 0.6 m
+  w.shelves.push_back(shelf({0.92, 0.2, 0.5}, {0.5, 1.4, 1.0}));  // x 0.67-1.17, top 1.0 m
+  w.objects.push_back(cylinder("edge", {1.77, 0.2, 0.7}, true));  // 0.12 m from the front edge
+  w.drone.start = {0, 0, 0};
+  w.drone.scan_altitude_m = 1.9;
+  w.drone.scan_area = {0.5, -0.5, 2.2, 0.9};
+  for (auto odo : {Odometry::Perfect, Odometry::Noisy}) {
+    MissionConfig cfg;
+    cfg.drone.odometry = odo;
+    MissionReport r = Mission(w, cfg, *env().per).run();
+    EXPECT_EQ(r.collisions, 0) << to_string(odo);
+    const ObjectReport* can = find(r, "edge");
+    ASSERT_NE(can, nullptr) << to_string(odo);
+    EXPECT_TRUE(can->grasped) << to_string(odo) << ": " << can->reason;
+    EXPECT_TRUE(logged(r, "m nearer")) << to_string(odo);
+    EXPECT_FALSE(logged(r, "border")) << to_string(odo);
   }
 }
 

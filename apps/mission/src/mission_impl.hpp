@@ -219,6 +219,9 @@ struct Mission::Impl {
   // states_side.cpp
   Step side_edge();
   BodyPose side_pose(double roll, double extra) const;
+  // "" when the object, as the view from above left it, lies whole in the forward image from body pose
+  // `b` (horizontal mode), else why not.
+  std::string forward_view_cut(const BodyPose& b) const;
   Step side_approach();
   Step side_climb();
   Step side_roll();

@@ -122,6 +122,35 @@ BodyPose Mission::Impl::side_pose(double roll, double extra) const {
   return b;
 }
 
+std::string upright_cylinder_cut(const Eigen::Isometry3d& T_world_camera, const gf::Camera& cam,
+                                 const Eigen::Vector2d& axis_xy, double z_lo, double z_hi, double r,
+                                 double margin) {
+  const Eigen::Isometry3d T_camera_world = T_world_camera.inverse();
+  const double mu = margin * cam.width, mv = margin * cam.height;
+  for (double z : {z_lo, z_hi})
+    for (int k = 0; k < 8; ++k) {
+      const double t = k * kPi / 4;
+      const Eigen::Vector3d c =
+          T_camera_world * Eigen::Vector3d(axis_xy.x() + r * std::cos(t), axis_xy.y() + r * std::sin(t), z);
+      const char* rim = z == z_hi ? "top" : "bottom";
+      if (c.z() <= 1e-3) return fmt("its %s rim lies behind the camera", rim);
+      const double u = cam.fx * c.x() / c.z() + cam.cx, v = cam.fy * c.y() / c.z() + cam.cy;
+      if (u < mu || u > cam.width - 1 - mu || v < mv || v > cam.height - 1 - mv)
+        return fmt("its %s rim leaves the image at pixel (%.0f, %.0f)", rim, u, v);
+    }
+  return "";
+}
+
+// The object as the view from above left it: its axis through `target`, from the support up to the top seen
+// from above, cfg.object_radius_m around it, with 5 % of the image to spare. From nearer than about 0.4 m,
+// a view 0.1 m higher than the object's mid-height cuts a 0.2 m can at the image's bottom, and the forward
+// view then refuses the blob the border cuts.
+std::string Mission::Impl::forward_view_cut(const BodyPose& b) const {
+  const std::string cut = upright_cylinder_cut(drone.camera_from(b), camera, target.head<2>(),
+                                               edge.support_height_m, target.z(), cfg.object_radius_m, 0.05);
+  return cut.empty() ? "" : "the forward view would cut the object: " + cut;
+}
+
 // The approach pose at object height, in tricopter mode; where the flat body does not fit there (between
 // two shelves, beside a tall one) the approach pose at the climb height instead: the climb then hovers.
 // With the map, the drone first looks from the scan altitude straight above the approach pose: the climb
@@ -163,12 +192,13 @@ Mission::Impl::Step Mission::Impl::side_face() {
 // cfg.side_closer_max_m), 0.1 m to either side, then 0.1 m higher (the object stays within the image's
 // central region at these distances). Where all of those are blocked (a shelf or a table reaches under the
 // approach pose or beside it, and the rolled body's 0.7 m span does not fit there), the descent goes on
-// nearer, in 0.05 m steps, until the camera is cfg.side_view_min_m from the object (nearer, the forward view
-// cuts the object or fits it badly), and up to 0.2 m aside (at most a quarter of the distance): the forward
-// camera first looks at the space ahead and below from the climb height, and at each distance the drone
-// comes down as low as the map holds free and looks again (the downward scan cannot see under a shelf top
-// or the floor in front of a shelf's face). Each pose is flown only where the map holds it free at the
-// planner's clearance; after a refusal LEAVE climbs out from wherever the descent stopped.
+// nearer, in 0.05 m steps, until the camera is cfg.side_view_min_m from the object (where it is at the grasp
+// pose), and up to 0.2 m aside (at most a quarter of the distance): the forward camera first looks at the
+// space ahead and below from the climb height, and at each distance the drone comes down as low as the map
+// holds free and looks again (the downward scan cannot see under a shelf top or the floor in front of a
+// shelf's face). Each pose is flown only where the map holds it free at the planner's clearance and the
+// object lies whole in the forward image (forward_view_cut); after a refusal LEAVE climbs out from wherever
+// the descent stopped.
 Mission::Impl::Step Mission::Impl::side_descend() {
   std::string first;
   for (double raise : {0.0, 0.1})
@@ -177,6 +207,10 @@ Mission::Impl::Step Mission::Impl::side_descend() {
         side_raise = raise, side_closer = closer, side_lateral = lateral;
         const bool moved = raise > 0 || closer > 0 || lateral != 0;
         if (cfg.flight.use_map && moved && !flight.unsafe(side_pose(kPi / 2, 0)).empty()) continue;
+        if (const std::string cut = forward_view_cut(side_pose(kPi / 2, 0)); !cut.empty()) {
+          if (first.empty()) first = cut;
+          continue;
+        }
         auto f = flight.fly_to(side_pose(kPi / 2, 0));
         if (f)
           return moved ? descended(closer, lateral, raise, first)
@@ -212,7 +246,8 @@ Mission::Impl::Step Mission::Impl::side_descend_nearer(const std::string& first)
         // (aside by no more than a quarter of the distance: the object stays in the image's central region)
         if (tried || std::abs(lateral) > 0.25 * (to.norm() - closer)) continue;
         side_raise = raise, side_closer = closer, side_lateral = lateral;
-        const std::string u = flight.unsafe(side_pose(kPi / 2, 0));
+        std::string u = forward_view_cut(side_pose(kPi / 2, 0));
+        if (u.empty()) u = flight.unsafe(side_pose(kPi / 2, 0));
         if (raise == 0 && lateral == 0)
           nearest_why = fmt("%.2f m nearer: ", closer) + (u.empty() ? "no flight" : u);
         if (!u.empty()) continue;

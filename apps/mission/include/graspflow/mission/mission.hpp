@@ -105,8 +105,10 @@ struct MissionConfig {
   double budget_per_window_s = 150;  // the default budget's allowance per scan window
   double side_climb_m = 1.0;
   double side_closer_max_m = 0.2;  // SIDE_DESCEND may come this much nearer the object than the approach pose
-  double side_view_min_m =
-      0.45;  // ... and where that is blocked, on until the camera is this near the object
+  // ... and where that is blocked, on until the camera is this near the object: where it is at the grasp
+  // pose (the gripper 0.35 m ahead of the body, the camera 0.05 m), so the forward view is taken no nearer
+  // than the grasp. Each pose is flown only where the object lies whole in the forward image.
+  double side_view_min_m = 0.30;
   double edge_view_offset_m = 0.15;  // SIDE_EDGE looks again from this far outwards of the object
   double d_max_m = 0.15;             // side-grasp feasibility (ground truth decision; the graph has its own)
   FlightConfig flight;               // the occupancy map and the planner (planner.hpp)
@@ -160,6 +162,14 @@ struct MissionReport {
 std::string truth_decision(const sim::World& w, const sim::Object& o, double d_max_m,
                            double* edge_m = nullptr, Eigen::Vector3d* approach_dir = nullptr);
 bool is_target(const sim::Object& o);  // red cylinder
+
+// "" when the upright cylinder around the vertical line through `axis_xy`, from height z_lo up to z_hi, of
+// radius r (sixteen points on its two rims), projects inside `cam`'s image seen from T_world_camera with
+// `margin` of the image's width and height to spare on each side; else which rim leaves the image, and
+// where. SIDE_DESCEND flies a view pose only where the object, as the view from above left it, passes.
+std::string upright_cylinder_cut(const Eigen::Isometry3d& T_world_camera, const gf::Camera& cam,
+                                 const Eigen::Vector2d& axis_xy, double z_lo, double z_hi, double r,
+                                 double margin);
 
 // The three graphs, loaded once and reused across missions (an evaluation flies hundreds).
 class Perception {
