@@ -709,6 +709,30 @@ TEST(MissionSide, BetweenTwoShelvesTheForwardViewIsTakenNearTheGraspPose) {
   }
 }
 
+// A shelf 1.3 m high stands beside the approach pose of a can 0.12 m from a low shelf's edge, 0.35 m to the
+// side of the approach line (worlds 13 and 187 of seed 26101 have the like). Rolled at the climb height of
+// 1.0 m above the can, the body's 0.35 m up, down and across reaches the tall shelf's top: before, refused
+// as "no safe roll into horizontal mode". The climb height is now the nearest in 0.25 m steps that the map
+// holds free for the flat body, the rolled one and the body halfway through the roll: 1.25 m, grasped.
+TEST(MissionSide, ATallShelfBesideTheApproachRaisesTheRoll) {
+  gf::sim::World w;
+  w.file = "<a tall shelf beside the approach>";
+  w.shelves.push_back(shelf({1.9, 0.2, 0.3}, {0.5, 1.2, 0.6}));     // front face at x = 1.65, top 0.6 m
+  w.shelves.push_back(shelf({0.95, 0.75, 0.65}, {0.3, 0.4, 1.3}));  // y 0.55-0.95, top 1.3 m
+  w.objects.push_back(cylinder("edge", {1.77, 0.2, 0.7}, true));    // 0.12 m from the front edge
+  w.drone.start = {0, 0, 0};
+  w.drone.scan_altitude_m = 2.0;
+  w.drone.scan_area = {0.5, -0.5, 2.2, 1.0};
+  MissionConfig cfg;
+  MissionReport r = Mission(w, cfg, *env().per).run();
+  EXPECT_EQ(r.collisions, 0);
+  const ObjectReport* can = find(r, "edge");
+  ASSERT_NE(can, nullptr);
+  EXPECT_TRUE(can->grasped) << can->reason;
+  EXPECT_TRUE(logged(r, "at the approach pose 1.25 m above object height"));
+  EXPECT_TRUE(logged(r, "climbed 1.25 m"));
+}
+
 TEST(MissionCli, UsageErrorsAndWorldRejection) {
   const std::string cli = GF_CLI;
   auto rc = [&](const std::string& args) {

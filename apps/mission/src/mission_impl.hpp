@@ -131,6 +131,7 @@ struct Mission::Impl {
   double side_closer = 0;   // the side poses this much nearer the object than the edge's approach pose
   double side_lateral = 0;  // ... this much to the left of the approach line
   double side_raise = 0;    // ... this much higher
+  double climb_m = 1.0;     // the height above object height where the drone rolls (climb_height)
   bool cur_open = false;
   int cur_track = -1;
   bool edge_refined = false;
@@ -222,6 +223,8 @@ struct Mission::Impl {
   // "" when the object, as the view from above left it, lies whole in the forward image from body pose
   // `b` (horizontal mode), else why not.
   std::string forward_view_cut(const BodyPose& b) const;
+  // The height above object height at which the side approach climbs and rolls (see states_side.cpp).
+  double climb_height() const;
   Step side_approach();
   Step side_climb();
   Step side_roll();

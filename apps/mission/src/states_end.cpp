@@ -99,9 +99,9 @@ Mission::Impl::Step Mission::Impl::not_graspable() {
 void Mission::Impl::climb_out() {
   BodyPose sp = drone.setpoint();
   if (sp.roll > 1e-3) {
-    flight.fly_to(side_pose(kPi / 2, 0));                 // back off to the approach pose
-    flight.fly_to(side_pose(kPi / 2, cfg.side_climb_m));  // climb
-    flight.fly_to(side_pose(0, cfg.side_climb_m));        // roll back into tricopter mode
+    flight.fly_to(side_pose(kPi / 2, 0));        // back off to the approach pose
+    flight.fly_to(side_pose(kPi / 2, climb_m));  // climb
+    flight.fly_to(side_pose(0, climb_m));        // roll back into tricopter mode
   } else {
     BodyPose up = sp;
     up.p.z() = std::max(up.p.z(), target.z() + 0.4);

@@ -151,6 +151,22 @@ std::string Mission::Impl::forward_view_cut(const BodyPose& b) const {
   return cut.empty() ? "" : "the forward view would cut the object: " + cut;
 }
 
+// The climb height above object height: cfg.side_climb_m; where the map holds the approach pose there blocked
+// for the flat body, the rolled one or the body halfway through the roll (a taller shelf beside the approach
+// pose reaches into the rolled body's 0.35 m up and down), the nearest height in 0.25 m steps up to 0.5 m
+// above or below it that the map holds free for all three. Without the map, or where none is free,
+// cfg.side_climb_m (the flight then refuses, saying why).
+double Mission::Impl::climb_height() const {
+  if (!cfg.flight.use_map) return cfg.side_climb_m;
+  for (double d : {0.0, 0.25, -0.25, 0.5, -0.5}) {
+    const double h = cfg.side_climb_m + d;
+    if (flight.unsafe(side_pose(0, h)).empty() && flight.unsafe(side_pose(kPi / 4, h)).empty() &&
+        flight.unsafe(side_pose(kPi / 2, h)).empty())
+      return h;
+  }
+  return cfg.side_climb_m;
+}
+
 // The approach pose at object height, in tricopter mode; where the flat body does not fit there (between
 // two shelves, beside a tall one) the approach pose at the climb height instead: the climb then hovers.
 // With the map, the drone first looks from the scan altitude straight above the approach pose: the climb
@@ -161,28 +177,29 @@ Mission::Impl::Step Mission::Impl::side_approach() {
     const Eigen::Vector3d a = side_pose(0, 0).p;
     if (flight.fly_safe(flight.body_for_camera({a.x(), a.y(), cruise_cam_z}, side_yaw, 0))) look();
   }
+  climb_m = climb_height();
   const std::string low = flight.unsafe(side_pose(0, 0));
   if (low.empty()) {
     if (auto f = flight.fly_safe(side_pose(0, 0)); f)
       return {Outcome::Next, "at the approach pose, object height, tricopter mode"};
   }
-  if (auto f = flight.fly_safe(side_pose(0, cfg.side_climb_m)); !f)
+  if (auto f = flight.fly_safe(side_pose(0, climb_m)); !f)
     return refuse("no safe side approach: " + (low.empty() ? f.reason : low + "; from above: " + f.reason));
-  return {Outcome::Next, fmt("at the approach pose %.1f m above object height, tricopter mode (at object "
+  return {Outcome::Next, fmt("at the approach pose %.2f m above object height, tricopter mode (at object "
                              "height: %s)",
-                             cfg.side_climb_m, low.empty() ? "no flight" : low.c_str())};
+                             climb_m, low.empty() ? "no flight" : low.c_str())};
 }
 Mission::Impl::Step Mission::Impl::side_climb() {
-  if (auto f = flight.fly_to(side_pose(0, cfg.side_climb_m)); !f) return refuse("no safe climb: " + f.reason);
-  return {Outcome::Next, fmt("climbed %.1f m", cfg.side_climb_m)};
+  if (auto f = flight.fly_to(side_pose(0, climb_m)); !f) return refuse("no safe climb: " + f.reason);
+  return {Outcome::Next, fmt("climbed %.2f m", climb_m)};
 }
 Mission::Impl::Step Mission::Impl::side_roll() {
-  if (auto f = flight.fly_to(side_pose(kPi / 2, cfg.side_climb_m)); !f)
+  if (auto f = flight.fly_to(side_pose(kPi / 2, climb_m)); !f)
     return refuse("no safe roll into horizontal mode: " + f.reason);
   return {Outcome::Next, "rolled 90 deg: horizontal mode, camera looking forward"};
 }
 Mission::Impl::Step Mission::Impl::side_face() {
-  if (auto f = flight.fly_to(side_pose(kPi / 2, cfg.side_climb_m)); !f)
+  if (auto f = flight.fly_to(side_pose(kPi / 2, climb_m)); !f)
     return refuse("no safe yaw to face the object: " + f.reason);
   return {Outcome::Next, fmt("facing the object, yaw %.1f deg", side_yaw / kDeg)};
 }
@@ -256,7 +273,7 @@ Mission::Impl::Step Mission::Impl::side_descend_nearer(const std::string& first)
     // Not yet: at this distance, come down as low as the map holds free (0.25 m steps above object
     // height, else at the climb height) and look again from there.
     side_lateral = 0, side_closer = closer;
-    for (double h = 0.25; h <= cfg.side_climb_m + 1e-9; h += 0.25) {
+    for (double h = 0.25; h <= climb_m + 1e-9; h += 0.25) {
       side_raise = h;
       if (!flight.unsafe(side_pose(kPi / 2, 0)).empty() || !flight.fly_to(side_pose(kPi / 2, 0))) continue;
       at_closer = closer;
@@ -268,9 +285,9 @@ Mission::Impl::Step Mission::Impl::side_descend_nearer(const std::string& first)
   // where LEAVE climbs out.
   side_lateral = 0;
   side_closer = 0, side_raise = 0;
-  if (at_closer > 0 && !flight.fly_to(side_pose(kPi / 2, cfg.side_climb_m))) {
+  if (at_closer > 0 && !flight.fly_to(side_pose(kPi / 2, climb_m))) {
     side_closer = at_closer;
-    flight.fly_to(side_pose(kPi / 2, cfg.side_climb_m));
+    flight.fly_to(side_pose(kPi / 2, climb_m));
   }
   return refuse("no safe descent to the object: " + first +
                 fmt("; down to a camera %.2f m from it, ", cfg.side_view_min_m) + nearest_why);
