@@ -6,6 +6,7 @@
 #include "mission_env.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cstdlib>
 #include <filesystem>
@@ -624,6 +625,37 @@ TEST(MissionSide, ABlockedDescentTakesTheNearestFreePose) {
   EXPECT_TRUE(moved);
 }
 
+// A can `edge` standing at `can` among `shelves` (the one it stands on first), the drone starting at the
+// origin: the side branch's furniture cases.
+gf::sim::World side_case(const std::string& file, const std::vector<gf::sim::Shelf>& shelves,
+                         const Eigen::Vector3d& can, double altitude, const std::array<double, 4>& area) {
+  gf::sim::World w;
+  w.file = file;
+  w.shelves = shelves;
+  w.objects.push_back(cylinder("edge", can, true));
+  w.drone.start = {0, 0, 0};
+  w.drone.scan_altitude_m = altitude;
+  w.drone.scan_area = area;
+  return w;
+}
+
+// Two side cases' can: on a shelf 0.6 m high whose front face is at x = 1.65, 0.12 m from its edge.
+gf::sim::World can_on_low_shelf(const std::string& file, const gf::sim::Shelf& other, double altitude,
+                                const std::array<double, 4>& area) {
+  return side_case(file, {shelf({1.9, 0.2, 0.3}, {0.5, 1.2, 0.6}), other}, {1.77, 0.2, 0.7}, altitude, area);
+}
+
+// Flies `w` with `odo` and checks what each side case holds: no collision, `edge` grasped.
+MissionReport fly_expecting_edge_grasped(const gf::sim::World& w, Odometry odo) {
+  MissionConfig cfg;
+  cfg.drone.odometry = odo;
+  MissionReport r = Mission(w, cfg, *env().per).run();
+  EXPECT_EQ(r.collisions, 0) << to_string(odo);
+  const ObjectReport* can = find(r, "edge");
+  EXPECT_TRUE(can && can->grasped) << to_string(odo) << ": " << (can ? can->reason : "never processed");
+  return r;
+}
+
 // A table 0.65 m high stands under the approach pose of a cylinder 0.10 m from a shelf's front edge: the
 // rolled body (0.35 m up and down from object height) meets its top at the approach distance and up to
 // 0.2 m nearer (and 0.1 m higher or aside), and the space under the table top, which the downward scan
@@ -633,23 +665,16 @@ TEST(MissionSide, ABlockedDescentTakesTheNearestFreePose) {
 // with "no safe descent to the object"; noisy odometry did too while the descent stopped at a camera
 // 0.45 m from the object). Never a collision.
 TEST(MissionSide, ADescentBlockedByATableGoesOnNearer) {
-  gf::sim::World w;
-  w.file = "<table under the approach>";
-  w.shelves.push_back(shelf({1.9, 0.2, 0.4}, {0.5, 1.2, 0.8}));  // front edge at x = 1.65, top at 0.8 m
-  // x from 0.55 to 1.05: under the approach pose (camera at x 0.95)
-  w.shelves.push_back(shelf({0.80, -0.1, 0.325}, {0.50, 0.8, 0.65}));
-  w.objects.push_back(cylinder("edge", {1.75, -0.1, 0.9}, true));  // 0.10 m from the front edge
-  w.drone.start = {0, 0, 0};
-  w.drone.scan_altitude_m = 1.8;
-  w.drone.scan_area = {0.3, -0.6, 2.2, 0.8};
+  const gf::sim::World w =
+      side_case("<table under the approach>",
+                {
+                    shelf({1.9, 0.2, 0.4}, {0.5, 1.2, 0.8}),  // front edge at x = 1.65, top 0.8 m
+                    // x from 0.55 to 1.05: under the approach pose (camera at x 0.95)
+                    shelf({0.80, -0.1, 0.325}, {0.50, 0.8, 0.65}),
+                },
+                {1.75, -0.1, 0.9}, 1.8, {0.3, -0.6, 2.2, 0.8});  // 0.10 m from the edge
   for (auto odo : {Odometry::Perfect, Odometry::Noisy}) {
-    MissionConfig cfg;
-    cfg.drone.odometry = odo;
-    MissionReport r = Mission(w, cfg, *env().per).run();
-    EXPECT_EQ(r.collisions, 0) << to_string(odo);
-    const ObjectReport* can = find(r, "edge");
-    ASSERT_NE(can, nullptr) << to_string(odo);
-    EXPECT_TRUE(can->grasped) << to_string(odo) << ": " << can->reason;
+    const MissionReport r = fly_expecting_edge_grasped(w, odo);
     EXPECT_EQ(count(r.log, "SIDE_DESCEND", "SIDE_PLAN"), 1) << to_string(odo);
     EXPECT_TRUE(logged(r, odo == Odometry::Perfect ? "0.3 m nearer" : " m nearer, ")) << to_string(odo);
   }
@@ -688,22 +713,12 @@ TEST(MissionSide, AViewPoseHoldsTheObjectWholeInTheForwardImage) {
 // "no safe descent to the object". Both odometries grasp it, without a collision, each forward view
 // whole (no retry for a blob the image's border cuts).
 TEST(MissionSide, BetweenTwoShelvesTheForwardViewIsTakenNearTheGraspPose) {
-  gf::sim::World w;
-  w.file = "<a tall shelf behind the approach>";
-  w.shelves.push_back(shelf({1.9, 0.2, 0.3}, {0.5, 1.2, 0.6}));   // front face at x = 1.65, top 0.6 m
-  w.shelves.push_back(shelf({0.92, 0.2, 0.5}, {0.5, 1.4, 1.0}));  // x 0.67-1.17, top 1.0 m
-  w.objects.push_back(cylinder("edge", {1.77, 0.2, 0.7}, true));  // 0.12 m from the front edge
-  w.drone.start = {0, 0, 0};
-  w.drone.scan_altitude_m = 1.9;
-  w.drone.scan_area = {0.5, -0.5, 2.2, 0.9};
+  const gf::sim::World w =
+      can_on_low_shelf("<a tall shelf behind the approach>",
+                       shelf({0.92, 0.2, 0.5}, {0.5, 1.4, 1.0}),  // x 0.67-1.17, top 1.0 m
+                       1.9, {0.5, -0.5, 2.2, 0.9});
   for (auto odo : {Odometry::Perfect, Odometry::Noisy}) {
-    MissionConfig cfg;
-    cfg.drone.odometry = odo;
-    MissionReport r = Mission(w, cfg, *env().per).run();
-    EXPECT_EQ(r.collisions, 0) << to_string(odo);
-    const ObjectReport* can = find(r, "edge");
-    ASSERT_NE(can, nullptr) << to_string(odo);
-    EXPECT_TRUE(can->grasped) << to_string(odo) << ": " << can->reason;
+    const MissionReport r = fly_expecting_edge_grasped(w, odo);
     EXPECT_TRUE(logged(r, "m nearer")) << to_string(odo);
     EXPECT_FALSE(logged(r, "border")) << to_string(odo);
   }
@@ -715,20 +730,11 @@ TEST(MissionSide, BetweenTwoShelvesTheForwardViewIsTakenNearTheGraspPose) {
 // as "no safe roll into horizontal mode". The climb height is now the nearest in 0.25 m steps that the map
 // holds free for the flat body, the rolled one and the body halfway through the roll: 1.25 m, grasped.
 TEST(MissionSide, ATallShelfBesideTheApproachRaisesTheRoll) {
-  gf::sim::World w;
-  w.file = "<a tall shelf beside the approach>";
-  w.shelves.push_back(shelf({1.9, 0.2, 0.3}, {0.5, 1.2, 0.6}));     // front face at x = 1.65, top 0.6 m
-  w.shelves.push_back(shelf({0.95, 0.75, 0.65}, {0.3, 0.4, 1.3}));  // y 0.55-0.95, top 1.3 m
-  w.objects.push_back(cylinder("edge", {1.77, 0.2, 0.7}, true));    // 0.12 m from the front edge
-  w.drone.start = {0, 0, 0};
-  w.drone.scan_altitude_m = 2.0;
-  w.drone.scan_area = {0.5, -0.5, 2.2, 1.0};
-  MissionConfig cfg;
-  MissionReport r = Mission(w, cfg, *env().per).run();
-  EXPECT_EQ(r.collisions, 0);
-  const ObjectReport* can = find(r, "edge");
-  ASSERT_NE(can, nullptr);
-  EXPECT_TRUE(can->grasped) << can->reason;
+  const gf::sim::World w =
+      can_on_low_shelf("<a tall shelf beside the approach>",
+                       shelf({0.95, 0.75, 0.65}, {0.3, 0.4, 1.3}),  // y 0.55-0.95, top 1.3 m
+                       2.0, {0.5, -0.5, 2.2, 1.0});
+  const MissionReport r = fly_expecting_edge_grasped(w, Odometry::Perfect);
   EXPECT_TRUE(logged(r, "at the approach pose 1.25 m above object height"));
   EXPECT_TRUE(logged(r, "climbed 1.25 m"));
 }
