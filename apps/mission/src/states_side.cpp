@@ -125,18 +125,16 @@ BodyPose Mission::Impl::side_pose(double roll, double extra) const {
 std::string upright_cylinder_cut(const Eigen::Isometry3d& T_world_camera, const gf::Camera& cam,
                                  const Eigen::Vector2d& axis_xy, double z_lo, double z_hi, double r,
                                  double margin) {
-  const Eigen::Isometry3d T_camera_world = T_world_camera.inverse();
   const double mu = margin * cam.width, mv = margin * cam.height;
   for (double z : {z_lo, z_hi})
     for (int k = 0; k < 8; ++k) {
       const double t = k * kPi / 4;
-      const Eigen::Vector3d c =
-          T_camera_world * Eigen::Vector3d(axis_xy.x() + r * std::cos(t), axis_xy.y() + r * std::sin(t), z);
       const char* rim = z == z_hi ? "top" : "bottom";
-      if (c.z() <= 1e-3) return fmt("its %s rim lies behind the camera", rim);
-      const double u = cam.fx * c.x() / c.z() + cam.cx, v = cam.fy * c.y() / c.z() + cam.cy;
-      if (u < mu || u > cam.width - 1 - mu || v < mv || v > cam.height - 1 - mv)
-        return fmt("its %s rim leaves the image at pixel (%.0f, %.0f)", rim, u, v);
+      const auto q = sim::project(cam, T_world_camera,
+                                  {axis_xy.x() + r * std::cos(t), axis_xy.y() + r * std::sin(t), z});
+      if (!q) return fmt("its %s rim lies behind the camera", rim);
+      if (q->x < mu || q->x > cam.width - 1 - mu || q->y < mv || q->y > cam.height - 1 - mv)
+        return fmt("its %s rim leaves the image at pixel (%.0f, %.0f)", rim, q->x, q->y);
     }
   return "";
 }
