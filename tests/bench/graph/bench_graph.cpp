@@ -18,6 +18,8 @@
 #include <ctime>
 #include <fstream>
 #include <iostream>
+#include <map>
+#include <optional>
 #include <thread>
 
 #include <tbb/global_control.h>
@@ -135,53 +137,43 @@ int main() {
   // it.
   {
     tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+    // A graph on one rendered frame, warmed up by 30 runs of another instance; its timings and first output.
     struct Timed {
-      const char* name;
-      const char* file;
+      std::string name;
       int runs_per_round;
-      gf::sim::Simulator sim;
       gf::sim::Frame f;
+      std::map<std::string, gf::Packet> in;
+      gf::Graph g;
       std::vector<double> all, round_p50;
+      std::optional<gf::Frame> first;
+    };
+    auto timed = [](const std::string& name, const gf::sim::World& w, const Eigen::Isometry3d& T_world_camera,
+                    int runs_per_round) {
+      gf::sim::Simulator sim(w, 1);
+      gf::sim::Frame f = sim.render(T_world_camera, 1'000'000'000);
+      auto in = gf::testing::graph_inputs(f, sim.camera());
+      const std::string file = "graphs/" + name + ".json";
+      gf::Graph warm = gf::testing::load_graph(file);
+      for (int i = 0; i < 30; ++i) warm.run(in, f.rgb_ts_ns);
+      return Timed{name, runs_per_round, std::move(f), std::move(in), gf::testing::load_graph(file), {}, {},
+                   {}};
     };
     gf::sim::World top_world;
     top_world.camera.depth_noise = gf::sim::DepthNoise::Kinect;
     top_world.objects.push_back(gf::testing::lying_cylinder(1.0, 1.0, 35));
     std::mt19937 rng(3);
-    Timed top{"top_grasp", "graphs/top_grasp.json", 100, gf::sim::Simulator(top_world, 1), {}, {}, {}};
-    top.f = top.sim.render(gf::testing::look_down({1.02, 0.98, 0.7}, 10), 1'000'000'000);
-    Timed cyl{"find_cylinders",
-              "graphs/find_cylinders.json",
-              60,
-              gf::sim::Simulator(gf::testing::red_clutter(rng, 2, 1, 1), 1),
-              {},
-              {},
-              {}};
-    cyl.f = cyl.sim.render(gf::sim::look_at({0.3, -0.8, 1.1}, {0, 0, 0.05}), 1'000'000'000);
+    Timed top = timed("top_grasp", top_world, gf::testing::look_down({1.02, 0.98, 0.7}, 10), 100);
+    Timed cyl = timed("find_cylinders", gf::testing::red_clutter(rng, 2, 1, 1),
+                      gf::sim::look_at({0.3, -0.8, 1.1}, {0, 0, 0.05}), 60);
     constexpr int kRounds = 5;
-    for (Timed* t : {&top, &cyl}) {
-      gf::Graph warm = gf::testing::load_graph(t->file);
-      const auto in = gf::testing::graph_inputs(t->f, t->sim.camera());
-      for (int i = 0; i < 30; ++i) warm.run(in, t->f.rgb_ts_ns);
-    }
-    gf::Graph top_g = gf::testing::load_graph(top.file), cyl_g = gf::testing::load_graph(cyl.file);
-    const auto top_in = gf::testing::graph_inputs(top.f, top.sim.camera());
-    const auto cyl_in = gf::testing::graph_inputs(cyl.f, cyl.sim.camera());
-    gf::Grasp last;
-    std::size_t found = 0, blobs = 0;
     for (int r = 0; r < kRounds; ++r)
       for (Timed* t : {&top, &cyl}) {
-        gf::Graph& g = t == &top ? top_g : cyl_g;
-        const auto& in = t == &top ? top_in : cyl_in;
         std::vector<double> ms;
         for (int i = 0; i < t->runs_per_round; ++i) {
           const auto t0 = Clock::now();
-          const gf::Frame out = g.run(in, t->f.rgb_ts_ns);
+          gf::Frame out = t->g.run(t->in, t->f.rgb_ts_ns);
           ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-          if (r == 0 && i == 0 && t == &top) last = out.output("grasp").get<gf::Grasp>();
-          if (r == 0 && i == 0 && t == &cyl) {
-            found = out.output("cylinders").get<gf::PacketList>().size();
-            blobs = out.output("blobs").get<gf::Blobs>().items.size();
-          }
+          if (!t->first) t->first = std::move(out);
         }
         t->round_p50.push_back(percentile(ms, 50));
         t->all.insert(t->all.end(), ms.begin(), ms.end());
@@ -194,14 +186,14 @@ int main() {
       figures[n + "_frame_ms_p99"] = percentile(t->all, 99);
     }
     figures["top_grasp_frame_target_p50_ms"] = 1.0;  // issue 9
-    figures["top_grasp_mode"] = gf::to_string(last.mode);
-    figures["top_grasp_nodes"] = top_g.profiler().to_json();
-    std::cerr << top_g.profiler().table();
+    figures["top_grasp_mode"] = gf::to_string(top.first->output("grasp").get<gf::Grasp>().mode);
     figures["find_cylinders_frame_target_p50_ms"] = 2.0;
-    figures["find_cylinders_candidates"] = blobs;
-    figures["find_cylinders_accepted"] = found;
-    figures["find_cylinders_nodes"] = cyl_g.profiler().to_json();
-    std::cerr << cyl_g.profiler().table();
+    figures["find_cylinders_candidates"] = cyl.first->output("blobs").get<gf::Blobs>().items.size();
+    figures["find_cylinders_accepted"] = cyl.first->output("cylinders").get<gf::PacketList>().size();
+    for (Timed* t : {&top, &cyl}) {
+      figures[t->name + "_nodes"] = t->g.profiler().to_json();
+      std::cerr << t->g.profiler().table();
+    }
   }
 
   // 2. detect.json streamed, 1 vs 2 threads.
