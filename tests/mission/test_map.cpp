@@ -216,6 +216,61 @@ TEST(OccupancyMap, ASurfaceCountsWhereItWasSeenNotAtItsVoxel) {
   EXPECT_TRUE(map.box_blocked(b));
 }
 
+// A face at an angle to the voxel grid counts where it was seen too. A column's points on such a face
+// fill part of its square; the x and y extents of those points span a rectangle whose corner reaches out
+// of the face by up to 0.7 voxels (3.5 cm at 45 deg), and a body beside a shelf at that angle was held
+// 4 cm nearer to it than it was (a lying can beside a shelf refused at 0.04 m where the truth clears
+// 0.08 m: seed 26001, world 48). The extents along the diagonals cut those corners off. At every yaw, a
+// body parallel to the face at a gap of 4 or 8 cm is measured within 1.5 cm short of the gap, and never
+// more than 0.5 cm beyond it; with the x and y extents alone (`diagonal_extents` off) it falls more than
+// 2.5 cm short at 35-54 deg.
+TEST(OccupancyMap, AnObliqueFaceCountsWhereItWasSeenNotAtItsVoxelsCorners) {
+  for (double yaw_deg : {0.0, 10.0, 22.5, 35.0, 45.0, 54.0, 67.5, 80.0}) {
+    gf::sim::World w;
+    const Eigen::Vector3d sc(1.2, 0.05, 0.4);
+    w.shelves.push_back(shelf(sc, {0.5, 0.9, 0.8}, yaw_deg));  // face at x = -0.25 in its frame
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw_deg * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Vector3d h(0.35, 0.35, 0.08);
+    for (bool diagonals : {true, false}) {
+      OccupancyMapConfig cfg = room_config();
+      cfg.diagonal_extents = diagonals;
+      OccupancyMap map(cfg);
+      scan_world(w, map, -0.4, 2.4, -1.2, 1.2, 1.6, 0.4);
+      double worst = 0;  // the most the clearance falls short of the gap
+      for (double gap : {0.04, 0.08})
+        for (double along : {-0.2, 0.0, 0.2}) {
+          SCOPED_TRACE(::testing::Message() << "yaw " << yaw_deg << " deg, gap " << gap << " m, " << along
+                                            << " m along the face, diagonals " << diagonals);
+          const OrientedBox b{sc + R * Eigen::Vector3d(-0.25 - gap - h.x(), along, 0.1), R, h};
+          const double d = map.box_clearance(b, 0.3);
+          worst = std::max(worst, gap - d);
+          EXPECT_LE(d, gap + 0.005);
+          if (diagonals) {
+            EXPECT_GE(d, gap - 0.015);
+          }
+        }
+      if (!diagonals && yaw_deg >= 35 && yaw_deg <= 54) {
+        EXPECT_GT(worst, 0.025) << "yaw " << yaw_deg;
+      }
+    }
+  }
+  // The cut corners are the points' own: a shelf's corner at 45 deg, square to a body's face, is where it
+  // is (the corner is at x = -0.7 / sqrt 2 of the centre, y = 0.2 / sqrt 2).
+  gf::sim::World w;
+  const Eigen::Vector3d sc(1.2, 0.05, 0.4);
+  w.shelves.push_back(shelf(sc, {0.5, 0.9, 0.8}, 45));
+  OccupancyMap map(room_config());
+  scan_world(w, map, -0.4, 2.4, -1.2, 1.2, 1.6, 0.4);
+  const Eigen::Vector3d corner = sc + Eigen::Vector3d(-0.7, 0.2, 0) / std::sqrt(2.0);
+  for (double gap : {0.04, 0.08}) {
+    const Eigen::Vector3d h(0.35, 0.35, 0.08);
+    const OrientedBox b{{corner.x() - gap - h.x(), corner.y(), 0.5}, Eigen::Matrix3d::Identity(), h};
+    const double d = map.box_clearance(b, 0.3);
+    EXPECT_LE(d, gap + 0.005) << "gap " << gap;
+    EXPECT_GE(d, gap - 0.015) << "gap " << gap;
+  }
+}
+
 // A face seen head-on from 100 frames, one of them inserted with its pose 3 cm off towards the camera:
 // that frame's hits (1 % of the column's) do not move the face, so a box 2 cm before it is free and 2 cm
 // clear (to the 1 cm bin the face's points fall in); when 15 of 100 frames put it 3 cm nearer, it is there

@@ -32,10 +32,11 @@ OccupancyMap::OccupancyMap(const OccupancyMapConfig& cfg) : cfg_(cfg) {
   grid_.assign(std::size_t(nx_) * ny_ * nz_, uint8_t(Cell::Unknown));
   column_top_.assign(std::size_t(nx_) * ny_, int16_t(-1));
   column_low_.assign(std::size_t(nx_) * ny_, int16_t(nz_));
-  column_ext_.resize(std::size_t(nx_) * ny_ * 4);
+  column_ext_.resize(std::size_t(nx_) * ny_ * 2 * kDirs);
   column_zmax_.assign(std::size_t(nx_) * ny_, -std::numeric_limits<float>::infinity());
   sub_ = std::max(1, int(std::lround(r / 0.01)));
-  column_hist_.assign(std::size_t(nx_) * ny_ * 2 * std::size_t(sub_), 0);
+  dsub_ = int(std::ceil(sub_ * std::sqrt(2.0) - 1e-9));
+  column_hist_.assign(std::size_t(nx_) * ny_ * hist_stride(), 0);
   for (std::size_t i = 0; i < column_ext_.size(); i += 2) {
     column_ext_[i] = std::numeric_limits<float>::infinity();
     column_ext_[i + 1] = -std::numeric_limits<float>::infinity();
@@ -82,51 +83,99 @@ bool OccupancyMap::blocked_idx(int ix, int iy, int iz) const {
   return !(column_low_[col] < iz && iz > column_top_[col]);
 }
 
-void OccupancyMap::note_hit(std::size_t col, const Eigen::Vector3d& p) {
-  // Where in the column, in 1 cm bins per axis.
+namespace {
+// The directions a column's extent is kept along: x, y and the two diagonals. A face at an angle to the
+// grid cuts a column's square obliquely; the x and y extents of its points then span a rectangle whose
+// corner reaches up to 0.7 voxels beyond the face (3.5 cm at 5 cm voxels, at 45 degrees). The diagonal
+// extents cut that corner off: the column's blocked part is an octagon around its points.
+constexpr double kRs2 = 0.70710678118654752;
+const Eigen::Vector2d kDir[4] = {{1, 0}, {0, 1}, {kRs2, kRs2}, {kRs2, -kRs2}};
+}  // namespace
+
+int OccupancyMap::bins(int a) const {
+  return a < 2 ? sub_ : dsub_;
+}
+int OccupancyMap::hist_offset(int a) const {
+  return a < 2 ? a * sub_ : 2 * sub_ + (a - 2) * dsub_;
+}
+std::size_t OccupancyMap::hist_stride() const {
+  return std::size_t(2 * sub_ + 2 * dsub_);
+}
+
+void OccupancyMap::column_span(std::size_t col, int a, double& lo, double& width) const {
   const double r = cfg_.resolution_m;
   const Eigen::Vector2d corner =
       cfg_.bounds_min.head<2>() +
       r * Eigen::Vector2d(double(col % std::size_t(nx_)), double(col / std::size_t(nx_)));
-  uint32_t* h = &column_hist_[col * 2 * std::size_t(sub_)];
-  for (int a = 0; a < 2; ++a) h[a * sub_ + std::clamp(int((p(a) - corner(a)) / r * sub_), 0, sub_ - 1)]++;
-  float* e = &column_ext_[col * 4];
-  e[0] = std::min(e[0], float(p.x()));
-  e[1] = std::max(e[1], float(p.x()));
-  e[2] = std::min(e[2], float(p.y()));
-  e[3] = std::max(e[3], float(p.y()));
+  // The square's least coordinate along the direction, and its width there (r, or r sqrt 2 diagonally).
+  lo = kDir[a].dot(corner) + (a == 3 ? -r * kRs2 : 0.0);
+  width = a < 2 ? r : 2 * r * kRs2;
+}
+
+void OccupancyMap::note_hit(std::size_t col, const Eigen::Vector3d& p) {
+  // Where in the column, in bins of about 1 cm per direction.
+  uint32_t* h = &column_hist_[col * hist_stride()];
+  float* e = &column_ext_[col * 2 * kDirs];
+  for (int a = 0; a < kDirs; ++a) {
+    double lo, w;
+    column_span(col, a, lo, w);
+    const double s = kDir[a].dot(p.head<2>());
+    h[hist_offset(a) + std::clamp(int((s - lo) / w * bins(a)), 0, bins(a) - 1)]++;
+    e[2 * a] = std::min(e[2 * a], float(s));
+    e[2 * a + 1] = std::max(e[2 * a + 1], float(s));
+  }
   column_zmax_[col] = std::max(column_zmax_[col], float(p.z()));
 }
 
-void OccupancyMap::blocked_extent(int ix, int iy, int iz, Eigen::Vector3d& centre,
-                                  Eigen::Vector3d& half) const {
+struct OccupancyMap::Part {
+  Eigen::Vector3d c, h;                   // the box of the blocked part (world axes)
+  double lo[2] = {0, 0}, hi[2] = {0, 0};  // along the diagonals kDir[2], kDir[3]
+  bool cut = false;                       // do those cut a corner off the box?
+};
+
+void OccupancyMap::blocked_part(int ix, int iy, int iz, Part& part) const {
   const double r = cfg_.resolution_m;
+  Eigen::Vector3d& centre = part.c;
+  Eigen::Vector3d& half = part.h;
+  part.cut = false;
   centre = cfg_.bounds_min + r * Eigen::Vector3d(ix + 0.5, iy + 0.5, iz + 0.5);
   half = Eigen::Vector3d::Constant(r / 2);
   if (ix < 0 || iy < 0 || iz < 0 || ix >= nx_ || iy >= ny_ || iz >= nz_) return;
   const std::size_t col = std::size_t(iy) * nx_ + ix;
-  const float* e = &column_ext_[col * 4];
+  const float* e = &column_ext_[col * 2 * kDirs];
   // Only below (or at) the highest surface of the column: what is blocked there is that surface or
   // what stands under it; a voxel above it is blocked for another reason (never seen).
   if (!(e[0] <= e[1]) || iz > column_top_[col]) return;
-  // Per axis: from the extreme points inwards to the bin edges that leave out the outer tail_share of the
-  // points on each side (hits of frames whose pose was off by the odometry error fall outside the
+  // Per direction: from the extreme points inwards to the bin edges that leave out the outer tail_share
+  // of the points on each side (hits of frames whose pose was off by the odometry error fall outside the
   // surface; the clearance covers that error once, at the body), never beyond the extreme points.
-  const uint32_t* h = &column_hist_[col * 2 * std::size_t(sub_)];
-  for (int a = 0; a < 2; ++a) {
-    const uint32_t* ha = h + a * sub_;
+  const uint32_t* h = &column_hist_[col * hist_stride()];
+  double mn[kDirs], mx[kDirs];
+  for (int a = 0; a < kDirs; ++a) {
+    const uint32_t* ha = h + hist_offset(a);
+    const int nb = bins(a);
     long n = 0;
-    for (int k = 0; k < sub_; ++k) n += ha[k];
+    for (int k = 0; k < nb; ++k) n += ha[k];
     const long tail = long(cfg_.tail_share * double(n));
-    int lo = 0, hi = sub_ - 1;
-    for (long c = 0; lo < sub_ - 1 && (c += ha[lo]) <= tail;) ++lo;
+    int lo = 0, hi = nb - 1;
+    for (long c = 0; lo < nb - 1 && (c += ha[lo]) <= tail;) ++lo;
     for (long c = 0; hi > 0 && (c += ha[hi]) <= tail;) --hi;
-    const double base = cfg_.bounds_min(a) + r * (a == 0 ? ix : iy);
-    double mn = std::max(double(e[2 * a]), base + r * lo / sub_);
-    double mx = std::min(double(e[2 * a + 1]), base + r * (hi + 1) / sub_);
-    if (!(mn <= mx)) mn = double(e[2 * a]), mx = double(e[2 * a + 1]);
-    centre(a) = 0.5 * (mn + mx);
-    half(a) = 0.5 * (mx - mn);
+    double base, w;
+    column_span(col, a, base, w);
+    mn[a] = std::max(double(e[2 * a]), base + w * lo / nb);
+    mx[a] = std::min(double(e[2 * a + 1]), base + w * (hi + 1) / nb);
+    if (!(mn[a] <= mx[a])) mn[a] = double(e[2 * a]), mx[a] = double(e[2 * a + 1]);
+  }
+  for (int a = 0; a < 2; ++a) {
+    centre(a) = 0.5 * (mn[a] + mx[a]);
+    half(a) = 0.5 * (mx[a] - mn[a]);
+  }
+  // The diagonals, where they cut a corner off the box by more than a millimetre.
+  for (int a = 2; a < kDirs && cfg_.diagonal_extents; ++a) {
+    const double reach = kRs2 * (half.x() + half.y()), mid = kDir[a].dot(centre.head<2>());
+    part.lo[a - 2] = mn[a];
+    part.hi[a - 2] = mx[a];
+    part.cut = part.cut || mn[a] > mid - reach + 1e-3 || mx[a] < mid + reach - 1e-3;
   }
   // The column's top voxel ends where its highest surface point was seen (a table top 2 cm into a voxel
   // is 3 cm lower than the voxel's top).
@@ -284,11 +333,16 @@ double point_rect(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eige
 // distance and the height gap, in quadrature; the footprints' is the least of vertex-to-rectangle
 // distances, since two convex polygons apart are nearest at a vertex of one). Otherwise (mid-roll) a
 // lower bound: the axis-aligned box is replaced by its bounding box in the box's frame.
+// The box axis that is vertical, or -1.
+int vertical_axis(const Eigen::Matrix3d& R) {
+  for (int i = 0; i < 3; ++i)
+    if (std::abs(R(2, i)) > 1 - 1e-9) return i;
+  return -1;
+}
+
 double box_aabb_distance(const OrientedBox& box, const Eigen::Vector3d& a, const Eigen::Vector3d& e) {
   const Eigen::Matrix3d& R = box.R;
-  int up = -1;
-  for (int i = 0; i < 3; ++i)
-    if (std::abs(R(2, i)) > 1 - 1e-9) up = i;
+  const int up = vertical_axis(R);
   if (up < 0) {
     const Eigen::Matrix3d Rt = R.transpose();
     return ((Rt * (a - box.c)).cwiseAbs() - box.h - Rt.cwiseAbs() * e).cwiseMax(0.0).norm();
@@ -315,7 +369,60 @@ double box_aabb_distance(const OrientedBox& box, const Eigen::Vector3d& a, const
     }
   return std::hypot(dxy, dz);
 }
+
+// A convex polygon in the plane: a rectangle with up to four corners cut off.
+struct Poly {
+  Eigen::Vector2d v[8];
+  int n = 0;
+};
+
+// Keep the part of P where d . p >= c.
+void clip(Poly& P, const Eigen::Vector2d& d, double c) {
+  Poly out;
+  for (int i = 0; i < P.n && out.n < 8; ++i) {
+    const Eigen::Vector2d &a = P.v[i], &b = P.v[(i + 1) % P.n];
+    const double sa = d.dot(a) - c, sb = d.dot(b) - c;
+    if (sa >= 0) out.v[out.n++] = a;
+    if ((sa >= 0) != (sb >= 0) && out.n < 8) out.v[out.n++] = a + (b - a) * (sa / (sa - sb));
+  }
+  P = out;
+}
+
 }  // namespace
+
+double OccupancyMap::part_distance(const OrientedBox& box, const Part& part, double enough) {
+  const double d = box_aabb_distance(box, part.c, part.h);
+  const int up = vertical_axis(box.R);
+  // The box alone bounds the distance from below; the octagon only matters when it may reach `enough`.
+  if (!part.cut || up < 0 || d >= enough) return d;
+  Poly oct;
+  const Eigen::Vector2d a = part.c.head<2>(), e = part.h.head<2>();
+  oct.n = 4;
+  oct.v[0] = a + Eigen::Vector2d(e.x(), e.y());
+  oct.v[1] = a + Eigen::Vector2d(-e.x(), e.y());
+  oct.v[2] = a + Eigen::Vector2d(-e.x(), -e.y());
+  oct.v[3] = a + Eigen::Vector2d(e.x(), -e.y());
+  for (int k = 0; k < 2; ++k) {
+    clip(oct, kDir[2 + k], part.lo[k]);
+    clip(oct, -kDir[2 + k], -part.hi[k]);
+  }
+  if (oct.n < 3) return d;  // the trimmed extents disagree (few points): the box alone
+  // The footprints' gap along the edge normals of both (the body's two axes, the octagon's diagonals; its
+  // x and y edges are the box's, already in d): the distance of two convex polygons where the nearest
+  // pair is a vertex and an edge, a lower bound where it is two vertices.
+  const int i = (up + 1) % 3, j = (up + 2) % 3;
+  const Eigen::Vector2d u = box.R.col(i).head<2>().normalized(), v = box.R.col(j).head<2>().normalized();
+  const Eigen::Vector2d c = box.c.head<2>();
+  double gap = 0;
+  for (const Eigen::Vector2d& n : {u, v, kDir[2], kDir[3]}) {
+    const double m = n.dot(c), rho = box.h(i) * std::abs(n.dot(u)) + box.h(j) * std::abs(n.dot(v));
+    double lo = 1e300, hi = -1e300;
+    for (int k = 0; k < oct.n; ++k) lo = std::min(lo, n.dot(oct.v[k])), hi = std::max(hi, n.dot(oct.v[k]));
+    gap = std::max({gap, lo - (m + rho), (m - rho) - hi});
+  }
+  const double dz = std::max(0.0, std::abs(part.c.z() - box.c.z()) - box.h(up) - part.h.z());
+  return std::max(d, std::hypot(gap, dz));
+}
 
 bool OccupancyMap::box_blocked(const OrientedBox& box, double clearance, Eigen::Vector3d* where,
                                const Excuse* excuse) const {
@@ -338,11 +445,13 @@ bool OccupancyMap::box_blocked(const OrientedBox& box, double clearance, Eigen::
         if (std::abs(l.x()) > lim.x() || std::abs(l.y()) > lim.y() || std::abs(l.z()) > lim.z()) continue;
         if (!blocked_idx(ix, iy, iz)) continue;
         // The blocked part of the voxel, nearer than the clearance to the box?
-        Eigen::Vector3d a, e;
-        blocked_extent(ix, iy, iz, a, e);
-        const double d = box_aabb_distance(box, a, e);
-        if (clearance > 0 ? d >= clearance : d > 0) continue;
-        if (excuse && excuse->zone.contains(q) && d >= box_aabb_distance(excuse->start, a, e) - 1e-4)
+        Part part;
+        blocked_part(ix, iy, iz, part);
+        const double need = clearance > 0 ? clearance : 1e-12;
+        const double d = part_distance(box, part, need);
+        if (d >= need) continue;
+        if (excuse && excuse->zone.contains(q) &&
+            d >= part_distance(excuse->start, part, std::numeric_limits<double>::infinity()) - 1e-4)
           continue;  // grazed at the start, and no nearer now
         if (where) *where = q;
         return true;
@@ -369,9 +478,9 @@ double OccupancyMap::box_clearance(const OrientedBox& box, double search_m) cons
         const Eigen::Vector3d q = o + r * Eigen::Vector3d(ix, iy, iz);
         const Eigen::Vector3d e = ((Rt * (q - c)).cwiseAbs() - lim).cwiseMax(0.0);
         if (e.norm() >= best || !blocked_idx(ix, iy, iz)) continue;
-        Eigen::Vector3d a, ha;
-        blocked_extent(ix, iy, iz, a, ha);
-        const double d = box_aabb_distance(box, a, ha);
+        Part part;
+        blocked_part(ix, iy, iz, part);
+        const double d = part_distance(box, part, best);
         if (d >= best) continue;
         best = d;
         if (best <= 0) return 0;

@@ -21,14 +21,16 @@
 //     shelf's inside, the shadow under a top) and every column never seen stays blocked.
 //   - outside `bounds`: blocked below `unknown_below_z_m`, free above.
 // Where a blocked voxel lies: each column (x, y) keeps the horizontal extent of the surface points that
-// ended in it above the floor (every `column_step`-th pixel and every ray). A blocked voxel of a column
-// with such points, seen occupied or unknown under them, occupies only that extent in x and y, and the
-// column's top voxel only up to the highest of them; any other blocked voxel occupies its whole cube. The
-// horizontal extent leaves out the outer `tail_share` of the column's points on each side (in 1 cm bins,
-// never beyond the extreme points): the hits of the few frames whose pose estimate was off the most do
-// not move a surface that the other frames agree on; the clearance covers the pose error at the body.
-// Without this a surface would count up to a voxel (5 cm) nearer the body than it is, on top of the
-// clearance (beside a shelf, and above a table top or a can standing on the floor).
+// ended in it above the floor (every `column_step`-th pixel and every ray), along x, y and the two
+// diagonals. A blocked voxel of a column with such points, seen occupied or unknown under them, occupies
+// only that octagon (the x-y rectangle with its corners cut by the diagonal extents), and the column's top
+// voxel only up to the highest of them; any other blocked voxel occupies its whole cube. Each extent
+// leaves out the outer `tail_share` of the column's points on each side (in 1 cm bins, never beyond the
+// extreme points): the hits of the few frames whose pose estimate was off the most do not move a surface
+// that the other frames agree on; the clearance covers the pose error at the body. Without this a
+// surface would count up to a voxel (5 cm) nearer the body than it is, on top of the clearance (beside a
+// shelf, and above a table top or a can standing on the floor); without the diagonals, a face at 45 deg
+// to the grid up to 3.5 cm nearer (the rectangle's corner beyond the face).
 // A down-looking camera never sees the space beside itself (its view cone is narrower than the body near
 // the camera); the column rule is what lets the drone descend into space it has seen from above.
 //
@@ -54,6 +56,7 @@ struct OccupancyMapConfig {
   double floor_z_m = 0.05;         // occupied voxels centred below this are the floor, not obstacles
   double unknown_below_z_m = 1.0;  // unknown space below this counts as blocked (see the column rule)
   double tail_share = 0.02;        // a column's extent leaves out this share of its points on each side
+  bool diagonal_extents = true;    // cut a column's x-y extent by its extents along the diagonals
   Eigen::Vector3d bounds_min{-4, -4, -0.2};  // the dense classification grid (world frame)
   Eigen::Vector3d bounds_max{4, 4, 2.5};
 };
@@ -140,15 +143,30 @@ class OccupancyMap {
   std::vector<uint8_t> grid_;        // Cell per voxel of the bounds
   std::vector<int16_t> column_top_;  // per (ix, iy): highest occupied iz; -1 = none
   std::vector<int16_t> column_low_;  // per (ix, iy): lowest iz seen (free or occupied); nz_ = none
-  // per (ix, iy): x min, x max, y min, y max of the surface points above the floor (min > max: none)
+  // The directions a column's extent is kept along: x, y, (x + y) / sqrt 2, (x - y) / sqrt 2.
+  static constexpr int kDirs = 4;
+  // per (ix, iy): min and max of the surface points above the floor along each direction (min > max:
+  // none)
   std::vector<float> column_ext_;
   std::vector<float> column_zmax_;  // per (ix, iy): highest z of those points (-inf: none)
-  // per (ix, iy): counts of those points in sub_ bins of x, then of y, across the column
+  // per (ix, iy): counts of those points in bins of about 1 cm across the column, per direction (sub_
+  // bins along x and y, dsub_ along the diagonals)
   std::vector<uint32_t> column_hist_;
-  int sub_ = 5;
+  int sub_ = 5, dsub_ = 8;
+  int bins(int dir) const;
+  int hist_offset(int dir) const;
+  std::size_t hist_stride() const;
+  // Column col's least coordinate along direction dir, and its width there.
+  void column_span(std::size_t col, int dir, double& lo, double& width) const;
   void note_hit(std::size_t col, const Eigen::Vector3d& p);
-  // The part of voxel (ix, iy, iz) that is blocked: centre and half extents (world axes).
-  void blocked_extent(int ix, int iy, int iz, Eigen::Vector3d& centre, Eigen::Vector3d& half) const;
+  // The part of voxel (ix, iy, iz) that is blocked: a box (world axes), cut along the diagonals.
+  struct Part;
+  void blocked_part(int ix, int iy, int iz, Part& part) const;
+  // Distance from the box to the part, never more than it is: for a box with a vertical axis, the
+  // greater of the distance to the part's box and the footprints' gap along the edge normals (exact
+  // unless the nearest points are corners of both); the box-to-box distance alone when that is at least
+  // `enough` (the caller needs no more) or the box is not upright.
+  static double part_distance(const OrientedBox& box, const Part& part, double enough);
   int floor_iz_ = 0, unknown_iz_ = 0;
   std::size_t rays_ = 0, frames_ = 0;
 };
