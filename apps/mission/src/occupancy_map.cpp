@@ -327,12 +327,6 @@ double point_rect(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eige
   return ((p - a).cwiseAbs() - e).cwiseMax(0.0).norm();
 }
 
-// Euclidean distance from the oriented box to the axis-aligned box (centre a, half extents e); 0 when
-// they overlap. Exact when one of the box's axes is vertical (the body flies level in tricopter mode and
-// upright in horizontal mode: both are prisms over a rectangle, so the distance is the footprints'
-// distance and the height gap, in quadrature; the footprints' is the least of vertex-to-rectangle
-// distances, since two convex polygons apart are nearest at a vertex of one). Otherwise (mid-roll) a
-// lower bound: the axis-aligned box is replaced by its bounding box in the box's frame.
 // The box axis that is vertical, or -1.
 int vertical_axis(const Eigen::Matrix3d& R) {
   for (int i = 0; i < 3; ++i)
@@ -340,6 +334,12 @@ int vertical_axis(const Eigen::Matrix3d& R) {
   return -1;
 }
 
+// Euclidean distance from the oriented box to the axis-aligned box (centre a, half extents e); 0 when
+// they overlap. Exact when one of the box's axes is vertical (the body flies level in tricopter mode and
+// upright in horizontal mode: both are prisms over a rectangle, so the distance is the footprints'
+// distance and the height gap, in quadrature; the footprints' is the least of vertex-to-rectangle
+// distances, since two convex polygons apart are nearest at a vertex of one). Otherwise (mid-roll) a
+// lower bound: the axis-aligned box is replaced by its bounding box in the box's frame.
 double box_aabb_distance(const OrientedBox& box, const Eigen::Vector3d& a, const Eigen::Vector3d& e) {
   const Eigen::Matrix3d& R = box.R;
   const int up = vertical_axis(R);
