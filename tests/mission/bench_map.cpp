@@ -16,19 +16,17 @@
 #include "test_map_env.hpp"
 
 using namespace gf::mission;
+using test_support::room_config;
 using test_support::scan_world;
 using test_support::shelf;
 
 int main() {
-  constexpr double kDeg = 3.14159265358979323846 / 180;
+  constexpr double kPi = 3.14159265358979323846;
   gf::sim::World w;
   w.shelves.push_back(shelf({0.4, -0.8, 0.4}, {0.5, 0.9, 0.8}, 20));
   w.shelves.push_back(shelf({1.6, 0.0, 0.3}, {0.4, 1.0, 0.6}, 45));
   w.shelves.push_back(shelf({0.5, 0.9, 0.5}, {0.6, 0.6, 1.0}, 70));
-  OccupancyMapConfig cfg;
-  cfg.bounds_min = {-1, -2, -0.2};
-  cfg.bounds_max = {3, 2, 2.2};
-  cfg.unknown_below_z_m = 1.3;
+  OccupancyMapConfig cfg = room_config();
   OccupancyMap octagons(cfg);
   cfg.diagonal_extents = false;
   OccupancyMap axes(cfg);
@@ -42,21 +40,15 @@ int main() {
   std::vector<OrientedBox> poses;
   while (poses.size() < 4000) {
     const auto& s = w.shelves[std::size_t(u(rng) * 3) % 3];
-    const double a = s.yaw_deg * kDeg;
-    const Eigen::Matrix2d R = Eigen::Rotation2Dd(a).toRotationMatrix();
+    // One of the four faces: its outward normal and its half length, in the shelf's frame.
     const int side = int(u(rng) * 4) % 4;
-    const Eigen::Vector2d n = R * Eigen::Vector2d(side == 0   ? 1
-                                                  : side == 1 ? -1
-                                                              : 0,
-                                                  side == 2   ? 1
-                                                  : side == 3 ? -1
-                                                              : 0);
+    const Eigen::Vector2d normal[4] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+    const Eigen::Vector2d n = Eigen::Rotation2Dd(s.yaw_deg * kPi / 180).toRotationMatrix() * normal[side];
     const Eigen::Vector2d t(-n.y(), n.x());
-    const double half_n = side < 2 ? s.size.x() / 2 : s.size.y() / 2,
-                 half_t = side < 2 ? s.size.y() / 2 : s.size.x() / 2;
+    const double half_n = s.size(side / 2) / 2, half_t = s.size(1 - side / 2) / 2;
     const Eigen::Vector2d p =
         s.center.head<2>() + half_n * n + (2 * u(rng) - 1) * half_t * t + (0.35 + 0.3 * u(rng)) * n;
-    const double yaw = 2 * 3.14159265358979 * u(rng);
+    const double yaw = 2 * kPi * u(rng);
     OrientedBox b{
         {p.x(), p.y(), 0.3}, Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix(), h};
     poses.push_back(b);

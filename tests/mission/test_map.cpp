@@ -12,21 +12,13 @@
 #include "test_map_env.hpp"
 
 using namespace gf::mission;
+using test_support::room_config;
 using test_support::scan_world;
 using test_support::shelf;
 
 namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180;
-
-OccupancyMapConfig room_config() {
-  OccupancyMapConfig c;
-  c.resolution_m = 0.05;
-  c.bounds_min = {-1, -2, -0.2};
-  c.bounds_max = {4, 2, 2.2};
-  c.unknown_below_z_m = 1.3;
-  return c;
-}
 
 // Signed distance of p from a shelf's box in the horizontal plane (< 0 inside the footprint).
 double footprint_distance(const gf::sim::Shelf& s, const Eigen::Vector3d& p) {

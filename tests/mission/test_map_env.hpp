@@ -20,6 +20,16 @@ inline gf::sim::Shelf shelf(Eigen::Vector3d center, Eigen::Vector3d size, double
   return s;
 }
 
+// The map over the test rooms (x -1..4, y -2..2), unknown space below 1.3 m blocked.
+inline OccupancyMapConfig room_config() {
+  OccupancyMapConfig c;
+  c.resolution_m = 0.05;
+  c.bounds_min = {-1, -2, -0.2};
+  c.bounds_max = {4, 2, 2.2};
+  c.unknown_below_z_m = 1.3;
+  return c;
+}
+
 // Camera looking straight down at `p`, image x along -y (the drone's mount at yaw 0).
 inline Eigen::Isometry3d down_camera(const Eigen::Vector3d& p, double yaw = 0) {
   Eigen::Matrix3d R;
