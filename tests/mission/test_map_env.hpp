@@ -20,13 +20,15 @@ inline gf::sim::Shelf shelf(Eigen::Vector3d center, Eigen::Vector3d size, double
   return s;
 }
 
-// The map over the test rooms (x -1..4, y -2..2), unknown space below 1.3 m blocked.
-inline OccupancyMapConfig room_config() {
+// The map over a test room (by default x -1..4, y -2..2), 5 cm voxels, unknown space below
+// `unknown_below_z` blocked.
+inline OccupancyMapConfig room_config(const Eigen::Vector3d& lo = {-1, -2, -0.2},
+                                      const Eigen::Vector3d& hi = {4, 2, 2.2}, double unknown_below_z = 1.3) {
   OccupancyMapConfig c;
   c.resolution_m = 0.05;
-  c.bounds_min = {-1, -2, -0.2};
-  c.bounds_max = {4, 2, 2.2};
-  c.unknown_below_z_m = 1.3;
+  c.bounds_min = lo;
+  c.bounds_max = hi;
+  c.unknown_below_z_m = unknown_below_z;
   return c;
 }
 

@@ -20,13 +20,9 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180;
 
+// The planner's rooms are wider and their scan layer higher than the map tests'.
 OccupancyMapConfig room_config() {
-  OccupancyMapConfig c;
-  c.resolution_m = 0.05;
-  c.bounds_min = {-1, -2.5, -0.2};
-  c.bounds_max = {3, 2.5, 2.4};
-  c.unknown_below_z_m = 1.6;
-  return c;
+  return test_support::room_config({-1, -2.5, -0.2}, {3, 2.5, 2.4}, 1.6);
 }
 
 PlannerConfig planner_config(const DroneModel& m) {
